@@ -61,10 +61,10 @@
     <geom name="doorway_floor" type="plane" pos="2 2.25 0" size="2 0.75 1" material="dark"/>
     <geom name="doorway_side_w" type="plane" pos="0 2.25 1.4" xyaxes="0 1 0 0 0 1" size="0.75 1.4 1" material="plaster"/>
     <geom name="doorway_side_e" type="plane" pos="4 2.25 1.4" xyaxes="0 -1 0 0 0 1" size="0.75 1.4 1" material="plaster"/>
-    <geom name="poster0" type="plane" pos="-14 1.499 1.5" xyaxes="1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
-    <geom name="poster1" type="plane" pos="-6 -1.499 1.5" xyaxes="-1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
-    <geom name="poster2" type="plane" pos="9 1.499 1.5" xyaxes="1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
-    <geom name="poster3" type="plane" pos="15 -1.499 1.5" xyaxes="-1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
+    <geom name="poster0" type="plane" pos="-14 1.49 1.5" xyaxes="1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
+    <geom name="poster1" type="plane" pos="-6 -1.49 1.5" xyaxes="-1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
+    <geom name="poster2" type="plane" pos="9 1.49 1.5" xyaxes="1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
+    <geom name="poster3" type="plane" pos="15 -1.49 1.5" xyaxes="-1 0 0 0 0 1" size="0.5 0.7 1" material="poster"/>
     <geom name="box0" type="box" pos="-18.434 -1.239 0.338" size="0.242 0.241 0.338" euler="0 0 -14.605" material="box"/>
     <geom name="box1" type="box" pos="-11.95 -1.222 0.312" size="0.198 0.258 0.312" euler="0 0 -3.086" material="box"/>
     <geom name="box2" type="box" pos="-5.829 -1.252 0.372" size="0.367 0.228 0.372" euler="0 0 -13.079" material="box"/>

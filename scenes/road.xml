@@ -1,7 +1,10 @@
 <!-- road: a 300 m street (4 lanes, sidewalks, facades on both sides) with vehicles moving on
      scripted paths (mocap bodies; custom numeric "twist_path_<body>" = "0 vx vy vz L": straight at
      v, restarting after L m; "1 cx cy w": turning at w rad/s about the vertical axis through
-     (cx, cy)), and a roundabout at x = 120 with a circling car. Parked cars are static. -->
+     (cx, cy)), and a roundabout at x = 120 with a circling car. Parked cars are static.
+     Nothing is coplanar: building boxes sit 0.25 m behind their facade planes and flat discs
+     stand 1 cm proud of the road, since coincident faces z-fight at a distance and the flicker
+     fires events that no motion explains. -->
 <mujoco model="road">
   <visual>
     <global offwidth="346" offheight="260"/>
@@ -54,7 +57,7 @@
     <light name="sun" pos="0 0 200" dir="0.3 0.4 -1" directional="true" castshadow="false" diffuse="0.6 0.6 0.55" specular="0.15 0.15 0.15"/>
     <geom name="grass" type="plane" pos="0 0 -0.01" size="200 100 1000" material="grass"/>
     <geom name="road" type="plane" pos="0 0 0" size="150 7 1000" material="asphalt"/>
-    <geom name="roundabout" type="cylinder" pos="120 0 0" size="20 0.002" material="asphalt"/>
+    <geom name="roundabout" type="cylinder" pos="120 0 0" size="20 0.01" material="asphalt"/>
     <geom name="island" type="cylinder" pos="120 0 0.12" size="8 0.12" material="grass"/>
     <geom name="kerb_n" type="box" pos="0 9.5 0.075" size="100 2.5 0.075" material="pavement"/>
     <geom name="kerb_s" type="box" pos="0 -9.5 0.075" size="100 2.5 0.075" material="pavement"/>
@@ -214,122 +217,122 @@
     <geom name="lane_c59" type="box" pos="147.5 0 0.004" size="1.5 0.1 0.004" material="marking"/>
     <geom name="lane_s59" type="box" pos="147.5 -3.5 0.004" size="1 0.07 0.004" material="marking"/>
     <geom name="lane_n59" type="box" pos="147.5 3.5 0.004" size="1 0.07 0.004" material="marking"/>
-    <geom name="hn0" type="box" pos="-93.97 16.755 7.5" size="5.53 4.255 7.5" material="roof"/>
+    <geom name="hn0" type="box" pos="-93.97 16.755 7.5" size="5.28 4.005 7.5" material="roof"/>
     <geom name="hn0_e" type="plane" pos="-88.438 16.755 7.5" xyaxes="0 1 0 0 0 1" size="4.255 7.5 1000" material="facade_b"/>
     <geom name="hn0_w" type="plane" pos="-99.502 16.755 7.5" xyaxes="0 -1 0 0 0 1" size="4.255 7.5 1000" material="facade_b"/>
     <geom name="hn0_n" type="plane" pos="-93.97 21.012 7.5" xyaxes="-1 0 0 0 0 1" size="5.53 7.5 1000" material="facade_b"/>
     <geom name="hn0_s" type="plane" pos="-93.97 12.498 7.5" xyaxes="1 0 0 0 0 1" size="5.53 7.5 1000" material="facade_b"/>
-    <geom name="hn1" type="box" pos="-75.456 19.487 4.5" size="11.985 6.987 4.5" material="roof"/>
+    <geom name="hn1" type="box" pos="-75.456 19.487 4.5" size="11.735 6.737 4.5" material="roof"/>
     <geom name="hn1_e" type="plane" pos="-63.469 19.487 4.5" xyaxes="0 1 0 0 0 1" size="6.987 4.5 1000" material="facade_b"/>
     <geom name="hn1_w" type="plane" pos="-87.442 19.487 4.5" xyaxes="0 -1 0 0 0 1" size="6.987 4.5 1000" material="facade_b"/>
     <geom name="hn1_n" type="plane" pos="-75.456 26.476 4.5" xyaxes="-1 0 0 0 0 1" size="11.985 4.5 1000" material="facade_b"/>
     <geom name="hn1_s" type="plane" pos="-75.456 12.498 4.5" xyaxes="1 0 0 0 0 1" size="11.985 4.5 1000" material="facade_b"/>
-    <geom name="hn2" type="box" pos="-54.921 17.189 7.5" size="7.549 4.689 7.5" material="roof"/>
+    <geom name="hn2" type="box" pos="-54.921 17.189 7.5" size="7.299 4.439 7.5" material="roof"/>
     <geom name="hn2_e" type="plane" pos="-47.37 17.189 7.5" xyaxes="0 1 0 0 0 1" size="4.689 7.5 1000" material="facade_a"/>
     <geom name="hn2_w" type="plane" pos="-62.473 17.189 7.5" xyaxes="0 -1 0 0 0 1" size="4.689 7.5 1000" material="facade_a"/>
     <geom name="hn2_n" type="plane" pos="-54.921 21.88 7.5" xyaxes="-1 0 0 0 0 1" size="7.549 7.5 1000" material="facade_a"/>
     <geom name="hn2_s" type="plane" pos="-54.921 12.498 7.5" xyaxes="1 0 0 0 0 1" size="7.549 7.5 1000" material="facade_a"/>
-    <geom name="hn3" type="box" pos="-40.416 18.799 9" size="5.956 6.299 9" material="roof"/>
+    <geom name="hn3" type="box" pos="-40.416 18.799 9" size="5.706 6.049 9" material="roof"/>
     <geom name="hn3_e" type="plane" pos="-34.457 18.799 9" xyaxes="0 1 0 0 0 1" size="6.299 9 1000" material="facade_a"/>
     <geom name="hn3_w" type="plane" pos="-46.374 18.799 9" xyaxes="0 -1 0 0 0 1" size="6.299 9 1000" material="facade_a"/>
     <geom name="hn3_n" type="plane" pos="-40.416 25.1 9" xyaxes="-1 0 0 0 0 1" size="5.956 9 1000" material="facade_a"/>
     <geom name="hn3_s" type="plane" pos="-40.416 12.498 9" xyaxes="1 0 0 0 0 1" size="5.956 9 1000" material="facade_a"/>
-    <geom name="hn4" type="box" pos="-22.456 17.66 4.5" size="11.003 5.16 4.5" material="roof"/>
+    <geom name="hn4" type="box" pos="-22.456 17.66 4.5" size="10.753 4.91 4.5" material="roof"/>
     <geom name="hn4_e" type="plane" pos="-11.452 17.66 4.5" xyaxes="0 1 0 0 0 1" size="5.16 4.5 1000" material="facade_a"/>
     <geom name="hn4_w" type="plane" pos="-33.461 17.66 4.5" xyaxes="0 -1 0 0 0 1" size="5.16 4.5 1000" material="facade_a"/>
     <geom name="hn4_n" type="plane" pos="-22.456 22.821 4.5" xyaxes="-1 0 0 0 0 1" size="11.003 4.5 1000" material="facade_a"/>
     <geom name="hn4_s" type="plane" pos="-22.456 12.498 4.5" xyaxes="1 0 0 0 0 1" size="11.003 4.5 1000" material="facade_a"/>
-    <geom name="hn5" type="box" pos="-3.566 19.281 4.5" size="6.888 6.781 4.5" material="roof"/>
+    <geom name="hn5" type="box" pos="-3.566 19.281 4.5" size="6.638 6.531 4.5" material="roof"/>
     <geom name="hn5_e" type="plane" pos="3.324 19.281 4.5" xyaxes="0 1 0 0 0 1" size="6.781 4.5 1000" material="facade_b"/>
     <geom name="hn5_w" type="plane" pos="-10.456 19.281 4.5" xyaxes="0 -1 0 0 0 1" size="6.781 4.5 1000" material="facade_b"/>
     <geom name="hn5_n" type="plane" pos="-3.566 26.064 4.5" xyaxes="-1 0 0 0 0 1" size="6.888 4.5 1000" material="facade_b"/>
     <geom name="hn5_s" type="plane" pos="-3.566 12.498 4.5" xyaxes="1 0 0 0 0 1" size="6.888 4.5 1000" material="facade_b"/>
-    <geom name="hn6" type="box" pos="12.262 18.627 9" size="7.941 6.127 9" material="roof"/>
+    <geom name="hn6" type="box" pos="12.262 18.627 9" size="7.691 5.877 9" material="roof"/>
     <geom name="hn6_e" type="plane" pos="20.205 18.627 9" xyaxes="0 1 0 0 0 1" size="6.127 9 1000" material="facade_a"/>
     <geom name="hn6_w" type="plane" pos="4.32 18.627 9" xyaxes="0 -1 0 0 0 1" size="6.127 9 1000" material="facade_a"/>
     <geom name="hn6_n" type="plane" pos="12.262 24.755 9" xyaxes="-1 0 0 0 0 1" size="7.941 9 1000" material="facade_a"/>
     <geom name="hn6_s" type="plane" pos="12.262 12.498 9" xyaxes="1 0 0 0 0 1" size="7.941 9 1000" material="facade_a"/>
-    <geom name="hn7" type="box" pos="30.383 17.095 7.5" size="9.181 4.595 7.5" material="roof"/>
+    <geom name="hn7" type="box" pos="30.383 17.095 7.5" size="8.931 4.345 7.5" material="roof"/>
     <geom name="hn7_e" type="plane" pos="39.566 17.095 7.5" xyaxes="0 1 0 0 0 1" size="4.595 7.5 1000" material="facade_b"/>
     <geom name="hn7_w" type="plane" pos="21.201 17.095 7.5" xyaxes="0 -1 0 0 0 1" size="4.595 7.5 1000" material="facade_b"/>
     <geom name="hn7_n" type="plane" pos="30.383 21.693 7.5" xyaxes="-1 0 0 0 0 1" size="9.181 7.5 1000" material="facade_b"/>
     <geom name="hn7_s" type="plane" pos="30.383 12.498 7.5" xyaxes="1 0 0 0 0 1" size="9.181 7.5 1000" material="facade_b"/>
-    <geom name="hn8" type="box" pos="46.63 17.498 9" size="6.066 4.998 9" material="roof"/>
+    <geom name="hn8" type="box" pos="46.63 17.498 9" size="5.816 4.748 9" material="roof"/>
     <geom name="hn8_e" type="plane" pos="52.699 17.498 9" xyaxes="0 1 0 0 0 1" size="4.998 9 1000" material="facade_a"/>
     <geom name="hn8_w" type="plane" pos="40.562 17.498 9" xyaxes="0 -1 0 0 0 1" size="4.998 9 1000" material="facade_a"/>
     <geom name="hn8_n" type="plane" pos="46.63 22.498 9" xyaxes="-1 0 0 0 0 1" size="6.066 9 1000" material="facade_a"/>
     <geom name="hn8_s" type="plane" pos="46.63 12.498 9" xyaxes="1 0 0 0 0 1" size="6.066 9 1000" material="facade_a"/>
-    <geom name="hn9" type="box" pos="60.072 18.621 4.5" size="6.375 6.121 4.5" material="roof"/>
+    <geom name="hn9" type="box" pos="60.072 18.621 4.5" size="6.125 5.871 4.5" material="roof"/>
     <geom name="hn9_e" type="plane" pos="66.449 18.621 4.5" xyaxes="0 1 0 0 0 1" size="6.121 4.5 1000" material="facade_a"/>
     <geom name="hn9_w" type="plane" pos="53.695 18.621 4.5" xyaxes="0 -1 0 0 0 1" size="6.121 4.5 1000" material="facade_a"/>
     <geom name="hn9_n" type="plane" pos="60.072 24.744 4.5" xyaxes="-1 0 0 0 0 1" size="6.375 4.5 1000" material="facade_a"/>
     <geom name="hn9_s" type="plane" pos="60.072 12.498 4.5" xyaxes="1 0 0 0 0 1" size="6.375 4.5 1000" material="facade_a"/>
-    <geom name="hn10" type="box" pos="75.969 17.96 12" size="8.522 5.46 12" material="roof"/>
+    <geom name="hn10" type="box" pos="75.969 17.96 12" size="8.272 5.21 12" material="roof"/>
     <geom name="hn10_e" type="plane" pos="84.493 17.96 12" xyaxes="0 1 0 0 0 1" size="5.46 12 1000" material="facade_a"/>
     <geom name="hn10_w" type="plane" pos="67.445 17.96 12" xyaxes="0 -1 0 0 0 1" size="5.46 12 1000" material="facade_a"/>
     <geom name="hn10_n" type="plane" pos="75.969 23.423 12" xyaxes="-1 0 0 0 0 1" size="8.522 12 1000" material="facade_a"/>
     <geom name="hn10_s" type="plane" pos="75.969 12.498 12" xyaxes="1 0 0 0 0 1" size="8.522 12 1000" material="facade_a"/>
-    <geom name="hn11" type="box" pos="93.899 17.072 6" size="8.408 4.572 6" material="roof"/>
+    <geom name="hn11" type="box" pos="93.899 17.072 6" size="8.158 4.322 6" material="roof"/>
     <geom name="hn11_e" type="plane" pos="102.309 17.072 6" xyaxes="0 1 0 0 0 1" size="4.572 6 1000" material="facade_b"/>
     <geom name="hn11_w" type="plane" pos="85.489 17.072 6" xyaxes="0 -1 0 0 0 1" size="4.572 6 1000" material="facade_b"/>
     <geom name="hn11_n" type="plane" pos="93.899 21.646 6" xyaxes="-1 0 0 0 0 1" size="8.408 6 1000" material="facade_b"/>
     <geom name="hn11_s" type="plane" pos="93.899 12.498 6" xyaxes="1 0 0 0 0 1" size="8.408 6 1000" material="facade_b"/>
-    <geom name="hs0" type="box" pos="-89.816 -16.85 9" size="9.684 4.35 9" material="roof"/>
+    <geom name="hs0" type="box" pos="-89.816 -16.85 9" size="9.434 4.1 9" material="roof"/>
     <geom name="hs0_e" type="plane" pos="-80.13 -16.85 9" xyaxes="0 1 0 0 0 1" size="4.35 9 1000" material="facade_a"/>
     <geom name="hs0_w" type="plane" pos="-99.502 -16.85 9" xyaxes="0 -1 0 0 0 1" size="4.35 9 1000" material="facade_a"/>
     <geom name="hs0_n" type="plane" pos="-89.816 -12.498 9" xyaxes="-1 0 0 0 0 1" size="9.684 9 1000" material="facade_a"/>
     <geom name="hs0_s" type="plane" pos="-89.816 -21.201 9" xyaxes="1 0 0 0 0 1" size="9.684 9 1000" material="facade_a"/>
-    <geom name="hs1" type="box" pos="-73.629 -19.093 12" size="5.503 6.593 12" material="roof"/>
+    <geom name="hs1" type="box" pos="-73.629 -19.093 12" size="5.253 6.343 12" material="roof"/>
     <geom name="hs1_e" type="plane" pos="-68.124 -19.093 12" xyaxes="0 1 0 0 0 1" size="6.593 12 1000" material="facade_b"/>
     <geom name="hs1_w" type="plane" pos="-79.134 -19.093 12" xyaxes="0 -1 0 0 0 1" size="6.593 12 1000" material="facade_b"/>
     <geom name="hs1_n" type="plane" pos="-73.629 -12.498 12" xyaxes="-1 0 0 0 0 1" size="5.503 12 1000" material="facade_b"/>
     <geom name="hs1_s" type="plane" pos="-73.629 -25.688 12" xyaxes="1 0 0 0 0 1" size="5.503 12 1000" material="facade_b"/>
-    <geom name="hs2" type="box" pos="-55.139 -16.559 6" size="11.986 4.059 6" material="roof"/>
+    <geom name="hs2" type="box" pos="-55.139 -16.559 6" size="11.736 3.809 6" material="roof"/>
     <geom name="hs2_e" type="plane" pos="-43.151 -16.559 6" xyaxes="0 1 0 0 0 1" size="4.059 6 1000" material="facade_b"/>
     <geom name="hs2_w" type="plane" pos="-67.128 -16.559 6" xyaxes="0 -1 0 0 0 1" size="4.059 6 1000" material="facade_b"/>
     <geom name="hs2_n" type="plane" pos="-55.139 -12.498 6" xyaxes="-1 0 0 0 0 1" size="11.986 6 1000" material="facade_b"/>
     <geom name="hs2_s" type="plane" pos="-55.139 -20.62 6" xyaxes="1 0 0 0 0 1" size="11.986 6 1000" material="facade_b"/>
-    <geom name="hs3" type="box" pos="-30.18 -18.306 12" size="11.973 5.806 12" material="roof"/>
+    <geom name="hs3" type="box" pos="-30.18 -18.306 12" size="11.723 5.556 12" material="roof"/>
     <geom name="hs3_e" type="plane" pos="-18.205 -18.306 12" xyaxes="0 1 0 0 0 1" size="5.806 12 1000" material="facade_a"/>
     <geom name="hs3_w" type="plane" pos="-42.155 -18.306 12" xyaxes="0 -1 0 0 0 1" size="5.806 12 1000" material="facade_a"/>
     <geom name="hs3_n" type="plane" pos="-30.18 -12.498 12" xyaxes="-1 0 0 0 0 1" size="11.973 12 1000" material="facade_a"/>
     <geom name="hs3_s" type="plane" pos="-30.18 -24.114 12" xyaxes="1 0 0 0 0 1" size="11.973 12 1000" material="facade_a"/>
-    <geom name="hs4" type="box" pos="-11.433 -16.939 9" size="5.774 4.439 9" material="roof"/>
+    <geom name="hs4" type="box" pos="-11.433 -16.939 9" size="5.524 4.189 9" material="roof"/>
     <geom name="hs4_e" type="plane" pos="-5.658 -16.939 9" xyaxes="0 1 0 0 0 1" size="4.439 9 1000" material="facade_b"/>
     <geom name="hs4_w" type="plane" pos="-17.209 -16.939 9" xyaxes="0 -1 0 0 0 1" size="4.439 9 1000" material="facade_b"/>
     <geom name="hs4_n" type="plane" pos="-11.433 -12.498 9" xyaxes="-1 0 0 0 0 1" size="5.774 9 1000" material="facade_b"/>
     <geom name="hs4_s" type="plane" pos="-11.433 -21.38 9" xyaxes="1 0 0 0 0 1" size="5.774 9 1000" material="facade_b"/>
-    <geom name="hs5" type="box" pos="0.903 -18.331 7.5" size="5.562 5.831 7.5" material="roof"/>
+    <geom name="hs5" type="box" pos="0.903 -18.331 7.5" size="5.312 5.581 7.5" material="roof"/>
     <geom name="hs5_e" type="plane" pos="6.467 -18.331 7.5" xyaxes="0 1 0 0 0 1" size="5.831 7.5 1000" material="facade_b"/>
     <geom name="hs5_w" type="plane" pos="-4.662 -18.331 7.5" xyaxes="0 -1 0 0 0 1" size="5.831 7.5 1000" material="facade_b"/>
     <geom name="hs5_n" type="plane" pos="0.903 -12.498 7.5" xyaxes="-1 0 0 0 0 1" size="5.562 7.5 1000" material="facade_b"/>
     <geom name="hs5_s" type="plane" pos="0.903 -24.164 7.5" xyaxes="1 0 0 0 0 1" size="5.562 7.5 1000" material="facade_b"/>
-    <geom name="hs6" type="box" pos="13.442 -16.77 12" size="5.977 4.27 12" material="roof"/>
+    <geom name="hs6" type="box" pos="13.442 -16.77 12" size="5.727 4.02 12" material="roof"/>
     <geom name="hs6_e" type="plane" pos="19.421 -16.77 12" xyaxes="0 1 0 0 0 1" size="4.27 12 1000" material="facade_a"/>
     <geom name="hs6_w" type="plane" pos="7.463 -16.77 12" xyaxes="0 -1 0 0 0 1" size="4.27 12 1000" material="facade_a"/>
     <geom name="hs6_n" type="plane" pos="13.442 -12.498 12" xyaxes="-1 0 0 0 0 1" size="5.977 12 1000" material="facade_a"/>
     <geom name="hs6_s" type="plane" pos="13.442 -21.043 12" xyaxes="1 0 0 0 0 1" size="5.977 12 1000" material="facade_a"/>
-    <geom name="hs7" type="box" pos="26.02 -17.606 12" size="5.601 5.106 12" material="roof"/>
+    <geom name="hs7" type="box" pos="26.02 -17.606 12" size="5.351 4.856 12" material="roof"/>
     <geom name="hs7_e" type="plane" pos="31.623 -17.606 12" xyaxes="0 1 0 0 0 1" size="5.106 12 1000" material="facade_b"/>
     <geom name="hs7_w" type="plane" pos="20.417 -17.606 12" xyaxes="0 -1 0 0 0 1" size="5.106 12 1000" material="facade_b"/>
     <geom name="hs7_n" type="plane" pos="26.02 -12.498 12" xyaxes="-1 0 0 0 0 1" size="5.601 12 1000" material="facade_b"/>
     <geom name="hs7_s" type="plane" pos="26.02 -22.714 12" xyaxes="1 0 0 0 0 1" size="5.601 12 1000" material="facade_b"/>
-    <geom name="hs8" type="box" pos="38.948 -18.262 12" size="6.327 5.762 12" material="roof"/>
+    <geom name="hs8" type="box" pos="38.948 -18.262 12" size="6.077 5.512 12" material="roof"/>
     <geom name="hs8_e" type="plane" pos="45.277 -18.262 12" xyaxes="0 1 0 0 0 1" size="5.762 12 1000" material="facade_a"/>
     <geom name="hs8_w" type="plane" pos="32.619 -18.262 12" xyaxes="0 -1 0 0 0 1" size="5.762 12 1000" material="facade_a"/>
     <geom name="hs8_n" type="plane" pos="38.948 -12.498 12" xyaxes="-1 0 0 0 0 1" size="6.327 12 1000" material="facade_a"/>
     <geom name="hs8_s" type="plane" pos="38.948 -24.026 12" xyaxes="1 0 0 0 0 1" size="6.327 12 1000" material="facade_a"/>
-    <geom name="hs9" type="box" pos="57.407 -17.048 6" size="11.132 4.548 6" material="roof"/>
+    <geom name="hs9" type="box" pos="57.407 -17.048 6" size="10.882 4.298 6" material="roof"/>
     <geom name="hs9_e" type="plane" pos="68.541 -17.048 6" xyaxes="0 1 0 0 0 1" size="4.548 6 1000" material="facade_b"/>
     <geom name="hs9_w" type="plane" pos="46.273 -17.048 6" xyaxes="0 -1 0 0 0 1" size="4.548 6 1000" material="facade_b"/>
     <geom name="hs9_n" type="plane" pos="57.407 -12.498 6" xyaxes="-1 0 0 0 0 1" size="11.132 6 1000" material="facade_b"/>
     <geom name="hs9_s" type="plane" pos="57.407 -21.599 6" xyaxes="1 0 0 0 0 1" size="11.132 6 1000" material="facade_b"/>
-    <geom name="hs10" type="box" pos="80.944 -18.953 6" size="11.405 6.453 6" material="roof"/>
+    <geom name="hs10" type="box" pos="80.944 -18.953 6" size="11.155 6.203 6" material="roof"/>
     <geom name="hs10_e" type="plane" pos="92.351 -18.953 6" xyaxes="0 1 0 0 0 1" size="6.453 6 1000" material="facade_a"/>
     <geom name="hs10_w" type="plane" pos="69.537 -18.953 6" xyaxes="0 -1 0 0 0 1" size="6.453 6 1000" material="facade_a"/>
     <geom name="hs10_n" type="plane" pos="80.944 -12.498 6" xyaxes="-1 0 0 0 0 1" size="11.405 6 1000" material="facade_a"/>
     <geom name="hs10_s" type="plane" pos="80.944 -25.409 6" xyaxes="1 0 0 0 0 1" size="11.405 6 1000" material="facade_a"/>
-    <geom name="hs11" type="box" pos="99.879 -18.387 12" size="6.53 5.887 12" material="roof"/>
+    <geom name="hs11" type="box" pos="99.879 -18.387 12" size="6.28 5.637 12" material="roof"/>
     <geom name="hs11_e" type="plane" pos="106.411 -18.387 12" xyaxes="0 1 0 0 0 1" size="5.887 12 1000" material="facade_a"/>
     <geom name="hs11_w" type="plane" pos="93.347 -18.387 12" xyaxes="0 -1 0 0 0 1" size="5.887 12 1000" material="facade_a"/>
     <geom name="hs11_n" type="plane" pos="99.879 -12.498 12" xyaxes="-1 0 0 0 0 1" size="6.53 12 1000" material="facade_a"/>

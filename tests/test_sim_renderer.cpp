@@ -254,6 +254,66 @@ TEST(SimRenderer, ShippedScenesRenderWithContrast) {
   }
 }
 
+// Coincident faces (a facade plane on its box, a decal on the ground) z-fight once the depth
+// buffer's resolution, about z^2 / znear 2^-24, exceeds their gap: the winner then flips from one
+// frame to the next and the event converter fires events that no motion explains (on urban they
+// were three events in four, and they wrecked the angular velocity). A turn of 1e-4 rad moves the
+// image by fx 1e-4 = 0.023 px. Inside a smooth surface (depth continuous around the pixel, in
+// both frames) the filtered texture then changes a pixel's log intensity by at most about 0.023
+// times its log contrast per pixel (< 0.07 here), so a change above 0.15 (a contrast threshold)
+// is flicker. Silhouettes are left out: without anti-aliasing a sub-pixel shift flips a pixel an
+// edge crosses, and that is geometry, not flicker. Views look along each street and corridor
+// from the trajectories' start poses, where the far facades are.
+TEST(SimRenderer, ShippedScenesDoNotFlickerUnderASubPixelTurn) {
+  struct View {
+    const char* scene;
+    Vec3 p;
+    double yaw;
+  };
+  const std::vector<View> views = {
+      {"urban", {-40, 17, 5}, 0.0},      {"urban", {-40, 17, 5}, M_PI / 2}, {"urban", {-40, 17, 5}, M_PI},
+      {"urban", {-40, 17, 5}, -M_PI / 2}, {"urban", {0, -17, 30}, 0.6},     {"road", {-100, -1.75, 1}, 0.0},
+      {"road", {-100, -1.75, 1}, M_PI},  {"road", {60, 1.75, 1}, 0.3},     {"indoor", {-15, 0, 1.4}, 0.0},
+      {"indoor", {15, 0, 1.4}, M_PI},    {"room", {0, 0, 1.5}, 0.0},        {"room", {0, 0, 1.5}, 2.0}};
+  for (const View& v : views) {
+    Frame f[2];
+    for (int k = 0; k < 2; ++k) {
+      WorldOptions o;
+      o.scene = v.scene;
+      o.initial_T_W_B.t = v.p;
+      o.initial_T_W_B.q = Quat(Eigen::AngleAxisd(v.yaw + k * 1e-4, Vec3::UnitZ()));
+      World w(o);
+      Renderer r(w);
+      r.render(w, &f[k]);
+    }
+    const int W = f[0].width, H = f[0].height;
+    auto smooth = [&](int x, int y) {  // depth within 2% of the pixel's over its 3 x 3, both frames
+      for (const Frame& g : f) {
+        const double z = g.z(x, y);
+        if (!std::isfinite(z)) return false;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            if (!(std::abs(g.z(x + dx, y + dy) - z) < 0.02 * z)) return false;
+      }
+      return true;
+    };
+    int flicker = 0, interior = 0;
+    for (int y = 1; y + 1 < H; ++y) {
+      for (int x = 1; x + 1 < W; ++x) {
+        if (!smooth(x, y)) continue;
+        ++interior;
+        const double d = std::log(f[1].lum(x, y) + 1e-3) - std::log(f[0].lum(x, y) + 1e-3);
+        flicker += std::abs(d) > 0.15 ? 1 : 0;
+      }
+    }
+    EXPECT_GT(interior, W * H / 10) << v.scene << " yaw " << v.yaw;
+    // A few pixels (0.02%) for rounding ties: the scenes now give at most 11, their coplanar
+    // versions gave 1000-1500 on urban and road.
+    EXPECT_LE(flicker, W * H / 5000) << v.scene << " from (" << v.p.transpose() << ") yaw " << v.yaw
+                                      << ": " << flicker << " of " << interior << " interior pixels flicker";
+  }
+}
+
 TEST(SimRenderer, OptionsRoundTripAndNearestMipStillRenders) {
   RendererOptions o;
   o.reflections = false;
