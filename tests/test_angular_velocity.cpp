@@ -93,12 +93,20 @@ void expect_consistent(const std::vector<double>& q, double k, const std::string
 
 }  // namespace
 
+// The exact model: no prior on the inverse depths (the default prior N(0, 1) pulls them, and
+// with them w, off exact data whose depths are near; see the ambiguity test below).
+AngularSolveOptions exact_model() {
+  AngularSolveOptions o;
+  o.inverse_depth_prior_sigma = 0.0;
+  return o;
+}
+
 TEST(AngularVelocity, GeneralRouteIsExactWithTranslation) {
   std::mt19937 rng(1);
   for (int trial = 0; trial < 20; ++trial) {
     const Vec3 w = random_vec(rng, 2.0), v = random_vec(rng, 1.5);
     const Scene s = make_scene(rng, w, v, 30, 6, false);
-    const auto r = solve_rotation_normal_flow(s.flows, v, AngularSolveOptions());
+    const auto r = solve_rotation_normal_flow(s.flows, v, exact_model());
     ASSERT_TRUE(r.ok) << r.reason;
     EXPECT_LT((r.w - w).norm(), 1e-9) << "trial " << trial;
     // Ignoring the translation (v = 0) is not an option here: far off.
@@ -106,6 +114,53 @@ TEST(AngularVelocity, GeneralRouteIsExactWithTranslation) {
     ASSERT_TRUE(r0.ok);
     EXPECT_GT((r0.w - w).norm(), 1e-3);
   }
+}
+
+// A fast turn about the camera's y axis seen with a small sideways velocity (the lever arm's
+// w x t_BC: 10 rad/s at 3 cm), over edges that run mostly vertically (normals within 30 deg of
+// the image x axis, as a spin past walls and shelves gives): per patch x_dot has the
+// horizontal part -rho v_x - (1 + x^2) w_y + ..., and the turn differs from a translation only
+// by the small change of 1 + x^2 across a patch. With free depths, a patch a few cm away
+// explains the turn about as well as the turn does, and the noise picks the mix; the prior
+// (rho ~ N(0, 1): points beyond about a metre) rules those depths out. 30 px patches of a
+// 225 px focal length (+-0.067), scenes at 2-5 m, 5% noise on the gradients.
+TEST(AngularVelocity, InverseDepthPriorResolvesTheTurnAlongTheLeverArm) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(-0.6, 0.6), uy(-0.45, 0.45), urho(0.2, 0.5),
+      du(-0.067, 0.067), uang(-M_PI / 6, M_PI / 6);
+  std::normal_distribution<double> n01;
+  const Vec3 w(0.3, -10.0, 0.2), v(0.3, 0.0, 0.0);
+  double err_free = 0, err_prior = 0;
+  const int trials = 10;
+  for (int trial = 0; trial < trials; ++trial) {
+    std::vector<FlowMeasurement> flows;
+    for (int k = 0; k < 60; ++k) {
+      const Vec2 c(ux(rng), uy(rng));
+      const double rho = urho(rng);
+      for (int j = 0; j < 20; ++j) {
+        FlowMeasurement f;
+        f.patch = k;
+        f.x = c + Vec2(du(rng), du(rng));
+        const Vec2 xdot = rho * motion_A(f.x) * v + motion_B(f.x) * w;
+        const double a = uang(rng) + (j % 2 ? M_PI : 0.0);
+        const Vec2 n(std::cos(a), std::sin(a));
+        f.g = n / n.dot(xdot);
+        const double sg = 0.05 * f.g.norm();
+        f.cov_g = sg * sg * Mat2::Identity();
+        f.g += sg * Vec2(n01(rng), n01(rng));
+        flows.push_back(f);
+      }
+    }
+    const auto free_depth = solve_rotation_normal_flow(flows, v, exact_model());
+    const auto prior = solve_rotation_normal_flow(flows, v, AngularSolveOptions());
+    ASSERT_TRUE(free_depth.ok && prior.ok);
+    err_free += (free_depth.w - w).norm() / trials;
+    err_prior += (prior.w - w).norm() / trials;
+  }
+  std::printf("turn along the lever arm: mean |error| free depths %.3f, with the prior %.3f rad/s\n",
+              err_free, err_prior);
+  EXPECT_LT(err_prior, 0.02 * w.norm());
+  EXPECT_GT(err_free, 2.0 * err_prior);  // measured: 0.379 against 0.158
 }
 
 TEST(AngularVelocity, GeneralRouteIsExactInPureRotationAndTheEpipolarRouteRefuses) {
@@ -134,7 +189,7 @@ TEST(AngularVelocity, EpipolarRouteIsExactWithTranslation) {
     EXPECT_LT((r.w - w).norm(), 1e-9) << "trial " << trial;
     EXPECT_GE(r.used, 30);  // patches whose normals are nearly parallel give no full flow
     // The general route agrees on the same flows.
-    const auto g = solve_rotation_normal_flow(s.flows, v, AngularSolveOptions());
+    const auto g = solve_rotation_normal_flow(s.flows, v, exact_model());
     ASSERT_TRUE(g.ok);
     EXPECT_LT((g.w - w).norm(), 1e-9);
   }

@@ -261,6 +261,7 @@ TEST(EventFrontEnd, EpipolarRouteNeedsTheRadar) {
   const auto& events = translation_events();
   EventFrontEndOptions o = EventFrontEndOptions();
   o.route = EventFrontEndOptions::Route::kEpipolar;
+  o.patch_size_px = 10;  // the small test sensor holds too few 30 px patches for 30 full flows
   EventFrontEnd with(calib, o), without(calib, o);
   with.set_linear_velocity(kT0, kTrV);
   with.add_events(events);
@@ -315,6 +316,7 @@ TEST(EventFrontEnd, OutputRateBudgetAndTimeOffset) {
     EventFrontEndOptions o;
     o.output_rate_hz = rate;
     o.fits_per_slice = 200;
+    o.solve_slices = 1;  // stamps at slice centres (a window's centre is its middle slice's)
     EventFrontEnd fe(calib, o);
     fe.add_events(events);
     fe.flush();

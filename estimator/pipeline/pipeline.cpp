@@ -278,7 +278,9 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
         m.t = e.t - cam_offset;  // the smoother applies the camera's offset itself
         m.R_BC = info.camera->T_B_S.R();
         m.w_C = m.R_BC.transpose() * e.value;
-        m.cov = m.R_BC.transpose() * e.cov * m.R_BC;
+        // Each flow enters solve_slices consecutive solves (a sliding window), so consecutive
+        // estimates share their data: the smoother gets each one's share of the information.
+        m.cov = static_cast<double>(efe->options().solve_slices) * (m.R_BC.transpose() * e.cov * m.R_BC);
         smoother->add(m);
       }
     }

@@ -88,7 +88,10 @@ struct AngularSolveOptions {
   double min_speed = 1e-3;           // epipolar route: refuse when |v| is below (m/s)
   int min_patch_flows = 2;           // epipolar route: flows needed for a patch's full flow
   double max_patch_condition = 1e3;  // epipolar route: refuse near-parallel normals in a patch
-  double inverse_depth_prior_sigma = 0.0;  // general route: prior N(0, sigma^2) on each rho (1/m); 0: none
+  double inverse_depth_prior_sigma = 1.0;  // general route: prior N(0, sigma^2) on each rho (1/m); 0: none.
+                                           // Without it, a flow along the lever arm's velocity
+                                           // (w x t_BC) is explained by a patch 1-3 cm away as
+                                           // well as by w: a 10 rad/s spin read as 3-8 rad/s
   bool scale_covariance = true;      // scale the covariance by sigma0^2; false: trust cov_g
   int jackknife_blocks = 4;          // B: inflate it by a B x B spatial block jackknife; <= 1: off
 

@@ -44,11 +44,15 @@ struct EventFrontEndOptions {
   int fits_per_slice = 1500;         // plane-fit budget per slice (attempts, bounds the cost)
   double fit_delay_s = 0.004;        // fit delay (s) until the edge speed is known, or always
   double fit_delay_px = 2.0;         // adaptive fit delay: edge travel (px) at the median speed; 0: fixed
-  double max_fit_delay_s = 0.01;     // upper clamp of the adaptive fit delay (s)
+  double max_fit_delay_s = 0.05;     // upper clamp of the adaptive fit delay (s): 2 px at 40 px/s
   double refractory_px = 3.0;        // adaptive SAE refractory: edge travel (px); 0: sae.refractory_s
   double max_refractory_s = 0.03;    // upper clamp of the adaptive refractory period (s)
-  int patch_size_px = 10;            // square patches sharing one inverse depth / full flow
-  int solve_slices = 1;              // slices of flows in each solve (a sliding window)
+  int patch_size_px = 30;            // square patches sharing one inverse depth / full flow (a
+                                     // 10 px patch rarely holds 2 flows of a slice: its depth is
+                                     // free and the flow says nothing about w)
+  int solve_slices = 3;              // slices of flows in each solve (a sliding window; the
+                                     // pipeline gives the smoother 1 / solve_slices of each one's
+                                     // information, since neighbours share their flows)
   double velocity_timeout_s = 0.2;   // a linear velocity older than this is ignored (v = 0)
   bool warm_start = true;            // seed each solve's noise model with the previous w
   SaeOptions sae;                    // surface of active events

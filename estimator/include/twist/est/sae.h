@@ -17,7 +17,8 @@ class Node;
 namespace twist::est {
 
 struct SaeOptions {
-  double window_s = 0.03;          // fixed window (s): entries older than this are stale
+  double window_s = 0.1;           // fixed window (s): entries older than this are stale (an edge
+                                   // at 40 px/s takes 75 ms across a 3 x 3 neighbourhood)
   bool adaptive = false;           // adapt the window to the event rate instead
   double events_per_pixel = 0.5;   // adaptive: events per pixel the window should hold
   double min_window_s = 0.002;     // adaptive: lower clamp (s)
