@@ -60,6 +60,7 @@ Result run(const std::string& name, const std::string& scene, const std::string&
   double mean_w = 0;
   const auto gt = twist::io::read_groundtruth_csv(dir / "seq" / "groundtruth.csv");
   for (const auto& g : gt) mean_w += g.w_B.norm() / gt.size();
+  std::cout << name << ": mean |w_gt| " << mean_w << " rad/s\n";
   return {json_value(j, "front", "lin_ave"), json_value(j, "front", "ang_ave"), json_value(j, "back", "lin_ave"),
           json_value(j, "back", "ang_ave"), json_value(j, "back", "coverage"), mean_w};
 }
@@ -68,22 +69,24 @@ Result run(const std::string& name, const std::string& scene, const std::string&
 
 // Linear bounds: the radar front-end on ~800 detections per scan is at the centimetre-per-second
 // level (e2e runs measured 0.008-0.012 m/s front, 0.0005-0.008 m/s back). Angular bounds are
-// regression guards on what the event front-end reaches on rendered scenes today (measured:
-// room back 0.40 rad/s noise-free, 0.70 realistic; urban 0.46, road 0.21 with the Cauchy loss),
-// far from issue 9's 0.04 rad/s target, which these tests do not claim.
+// regression guards, 1.5 times what the estimator reaches on these 1 s sequences (measured back:
+// room lissajous 0.073 rad/s noise-free and 0.214 realistic, urban 0.047, road 0.041; before the
+// scenes lost their z-fighting and the front-end its 10 px patches: 0.40, 0.70, 0.46, 0.21). Issue
+// 9's 0.04 rad/s target is for the 10 s twins of twist-bench accuracy, not for these.
 
 TEST(EndToEnd, RoomNoiseFree) {
   const Result r = run("room_none", "room", "lissajous", "none", 1.0);
   EXPECT_LT(r.front_lin, 0.02);
   EXPECT_LT(r.back_lin, 0.005);
-  EXPECT_LT(r.back_ang, 0.25 * r.mean_w);
+  EXPECT_LT(r.back_ang, 0.11);
+  EXPECT_LT(r.back_ang, 0.05 * r.mean_w);
   EXPECT_GT(r.back_coverage, 0.9);
 }
 
 TEST(EndToEnd, RoomRealisticBackBeatsFront) {
   const Result r = run("room_real", "room", "lissajous", "realistic", 1.0);
   EXPECT_LT(r.back_lin, 0.02);
-  EXPECT_LT(r.back_ang, 0.4 * r.mean_w);
+  EXPECT_LT(r.back_ang, 0.32);
   EXPECT_LT(r.back_lin, r.front_lin);
   EXPECT_LT(r.back_ang, r.front_ang);
 }
@@ -93,7 +96,7 @@ TEST(EndToEnd, UrbanRealistic) {
   EXPECT_LT(r.back_lin, 0.02);
   EXPECT_LT(r.back_lin, r.front_lin);
   EXPECT_LT(r.back_ang, r.front_ang);
-  EXPECT_LT(r.back_ang, 1.0);
+  EXPECT_LT(r.back_ang, 0.07);
 }
 
 TEST(EndToEnd, RoadRealistic) {
@@ -101,5 +104,5 @@ TEST(EndToEnd, RoadRealistic) {
   EXPECT_LT(r.back_lin, 0.02);
   EXPECT_LT(r.back_lin, r.front_lin);
   EXPECT_LT(r.back_ang, r.front_ang);
-  EXPECT_LT(r.back_ang, 0.5);
+  EXPECT_LT(r.back_ang, 0.06);
 }
