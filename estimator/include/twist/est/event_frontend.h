@@ -47,9 +47,12 @@ struct EventFrontEndOptions {
   double max_fit_delay_s = 0.05;     // upper clamp of the adaptive fit delay (s): 2 px at 40 px/s
   double refractory_px = 3.0;        // adaptive SAE refractory: edge travel (px); 0: sae.refractory_s
   double max_refractory_s = 0.03;    // upper clamp of the adaptive refractory period (s)
-  int patch_size_px = 30;            // square patches sharing one inverse depth / full flow (a
-                                     // 10 px patch rarely holds 2 flows of a slice: its depth is
-                                     // free and the flow says nothing about w)
+  int patch_size_px = 60;            // square patches sharing one inverse depth / full flow: each
+                                     // patch's depth costs one flow's information (a 10 px patch
+                                     // rarely holds 2 flows of a slice), while a constant depth
+                                     // over a larger one is only approximate. 10 s twins, TE back
+                                     // rad/s for 30 / 45 / 60 / 90 px: dji1 0.048 / 0.032 / 0.029
+                                     // / 0.027, road1 0.022 / 0.021 / 0.021 / 0.028
   int solve_slices = 3;              // slices of flows in each solve (a sliding window; the
                                      // pipeline gives the smoother 1 / solve_slices of each one's
                                      // information, since neighbours share their flows)
