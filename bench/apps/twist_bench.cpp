@@ -118,6 +118,7 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
     // The paper's route for the angular front-end.
     est::EstimatorOptions paper = base;
     paper.events.route = est::EventFrontEndOptions::Route::kEpipolar;
+    paper.events.patch_size_px = 10;  // one full flow per patch: the paper's small patches
     paper.run_smoother = false;
     const auto rp = run(seq, est / "front_paper", paper, gt);
     if (rp.front && rp.front->ang) r[2].ang = rp.front->ang->ave;
@@ -218,6 +219,7 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
       const auto r = run(seq, out / "est" / name.str() / "default", base, gt);
       est::EstimatorOptions paper = base;
       paper.events.route = est::EventFrontEndOptions::Route::kEpipolar;
+      paper.events.patch_size_px = 10;  // one full flow per patch: the paper's small patches
       paper.run_smoother = false;
       const auto rp = run(seq, out / "est" / name.str() / "paper", paper, gt);
       const double a[3] = {r.front && r.front->ang ? r.front->ang->ave : nan(),

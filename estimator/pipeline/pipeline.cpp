@@ -166,10 +166,14 @@ VectorEstimate radar_to_body(TimeNs t, const Vec3& v_S, const Mat3& cov_S, const
   return e;
 }
 
-std::vector<NormalFlowPatchMeasurement> flow_patches(const std::vector<FlowMeasurement>& flows, const Pose& T_B_C) {
+std::vector<NormalFlowPatchMeasurement> flow_patches(const std::vector<FlowMeasurement>& flows, const Pose& T_B_C,
+                                                     const std::vector<std::uint8_t>* inlier, double sigma_scale,
+                                                     TimeNs after) {
   std::map<int, NormalFlowPatchMeasurement> by_patch;
   std::map<int, double> t_sum;
-  for (const auto& f : flows) {
+  for (std::size_t i = 0; i < flows.size(); ++i) {
+    const auto& f = flows[i];
+    if (f.t <= after || (inlier && (i >= inlier->size() || !(*inlier)[i]))) continue;
     const double g2 = f.g.squaredNorm();
     if (!(g2 > 0) || !std::isfinite(g2)) continue;
     NormalFlowObservation o;
@@ -177,7 +181,7 @@ std::vector<NormalFlowPatchMeasurement> flow_patches(const std::vector<FlowMeasu
     o.n = f.g / std::sqrt(g2);
     o.s = 1.0 / std::sqrt(g2);
     const double var = o.n.dot(f.cov_g * o.n) / (g2 * g2);
-    o.sigma = std::sqrt(std::max(var, 1e-12) / std::max(f.weight, 1e-6));
+    o.sigma = sigma_scale * std::sqrt(std::max(var, 1e-12) / std::max(f.weight, 1e-6));
     auto& m = by_patch[f.patch];
     m.T_B_C = T_B_C;
     m.flows.push_back(o);
@@ -264,16 +268,25 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
   };
   const bool tight = smoother && opt.smoother.tightly_coupled;
   std::uint64_t solves_seen = 0;
+  TimeNs flows_until = std::numeric_limits<TimeNs>::min();
   auto take_angular = [&] {
     if (tight && efe->stats().estimates > solves_seen) {
-      // The flows of the latest solve become residuals of their own.
+      // The inlier flows of the latest solve become residuals of their own, each once: a solve's
+      // window repeats the flows of the slices before its newest.
       solves_seen = efe->stats().estimates;
-      for (const auto& pm : flow_patches(efe->last_flows(), info.camera->T_B_S)) smoother->add(pm);
+      const auto& flows = efe->last_flows();
+      const auto& res = efe->last_result();
+      const bool per_flow = res.inlier.size() == flows.size();
+      for (const auto& pm : flow_patches(flows, info.camera->T_B_S, per_flow ? &res.inlier : nullptr,
+                                         std::max(res.sigma0, 1.0), flows_until))
+        smoother->add(pm);
+      for (const auto& f : flows) flows_until = std::max(flows_until, f.t);
     }
     for (const auto& e : efe->take_estimates()) {
       front_ang.push_back(e);
       w_latest = e.value;
-      if (smoother) {
+      // Tightly coupled, the flows above carry this information already.
+      if (smoother && !tight) {
         AngularVelocityMeasurement m;
         m.t = e.t - cam_offset;  // the smoother applies the camera's offset itself
         m.R_BC = info.camera->T_B_S.R();

@@ -69,8 +69,14 @@ EstimatorSummary run_estimator(const std::filesystem::path& sequence_dir, const 
 VectorEstimate radar_to_body(TimeNs t, const Vec3& v_S, const Mat3& cov_S, const Pose& T_B_S, const Vec3& w_B);
 
 // The normal flows of one front-end solve as the smoother's patch measurements: n = g / |g|,
-// s = 1 / |g| and var(s) = n^T cov_g n / |g|^4 (normalised coordinates), one per patch index.
-std::vector<NormalFlowPatchMeasurement> flow_patches(const std::vector<FlowMeasurement>& flows, const Pose& T_B_C);
+// s = 1 / |g| and var(s) = sigma_scale^2 n^T cov_g n / |g|^4 (normalised coordinates), one per
+// patch index. Only flows stamped after `after` (those a previous solve's window did not hand
+// over already) and, with `inlier` (one flag per flow), the solve's inliers. sigma_scale is the
+// solve's a-posteriori sigma0: the plane fits' covariances alone are too confident.
+std::vector<NormalFlowPatchMeasurement> flow_patches(const std::vector<FlowMeasurement>& flows, const Pose& T_B_C,
+                                                     const std::vector<std::uint8_t>* inlier = nullptr,
+                                                     double sigma_scale = 1.0,
+                                                     TimeNs after = std::numeric_limits<TimeNs>::min());
 
 // Pose by integrating the twist: R_{k+1} = R_k Exp(w dt), p_{k+1} = p_k + R_k v dt (midpoint
 // values); starts at the identity. Samples with NaN are held over (zero motion).
