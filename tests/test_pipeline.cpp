@@ -176,6 +176,42 @@ TEST(Pipeline, RadarToBodyWithLeverArm) {
   EXPECT_TRUE(std::isfinite(f.cov(0, 1)));
 }
 
+// A solve's flows as smoother residuals: grouped by patch, stamped at their mean time, sigma the
+// normal speed's (var(s) = n^T cov_g n / |g|^4) times the solve's sigma0, and only the inliers
+// stamped after what an earlier window handed over.
+TEST(Pipeline, FlowPatchesKeepNewInliersOnceWithScaledSigmas) {
+  std::vector<FlowMeasurement> flows;
+  for (int i = 0; i < 6; ++i) {
+    FlowMeasurement f;
+    f.t = 100 * (i + 1);
+    f.x = Vec2(0.01 * i, -0.02 * i);
+    f.g = Vec2(0.3, 0.4);  // |g| = 0.5: s = 2, n = (0.6, 0.8)
+    f.cov_g = 1e-4 * Mat2::Identity();
+    f.patch = i < 3 ? 7 : 9;
+    flows.push_back(f);
+  }
+  const Pose T_B_C{Quat(Eigen::AngleAxisd(0.2, Vec3::UnitX())), Vec3(0.1, 0, 0)};
+  const auto all = flow_patches(flows, T_B_C);
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].flows.size(), 3u);
+  EXPECT_EQ(all[0].t, 200);  // mean of 100, 200, 300
+  EXPECT_NEAR(all[0].flows[0].s, 2.0, 1e-12);
+  EXPECT_LT((all[0].flows[0].n - Vec2(0.6, 0.8)).norm(), 1e-12);
+  EXPECT_NEAR(all[0].flows[0].sigma, std::sqrt(1e-4 / std::pow(0.25, 2)), 1e-12);
+  EXPECT_LT((all[1].T_B_C.t - T_B_C.t).norm(), 1e-15);
+  // Flow 4 an outlier, everything up to t = 200 handed over before, sigma0 = 3.
+  std::vector<std::uint8_t> inlier = {1, 1, 1, 1, 0, 1};
+  const auto fresh = flow_patches(flows, T_B_C, &inlier, 3.0, 200);
+  ASSERT_EQ(fresh.size(), 2u);
+  EXPECT_EQ(fresh[0].flows.size(), 1u);  // flow 2 (t = 300)
+  EXPECT_EQ(fresh[0].t, 300);
+  EXPECT_EQ(fresh[1].flows.size(), 2u);  // flows 3 and 5
+  EXPECT_EQ(fresh[1].t, 500);
+  EXPECT_NEAR(fresh[1].flows[0].sigma, 3.0 * all[1].flows[0].sigma, 1e-12);
+  // Nothing new: no patches at all.
+  EXPECT_TRUE(flow_patches(flows, T_B_C, &inlier, 1.0, 600).empty());
+}
+
 TEST(Pipeline, IntegrateConstantTwistIsAHelix) {
   // Constant v_B, w_B = w e_z: a helix of radius |v_xy| / w about z.
   std::vector<TwistSample> tw;
