@@ -229,6 +229,36 @@ TEST(EventFrontEnd, PureRotationWithoutRadar) {
   EXPECT_LT(s.max_err, 0.05 * kRotW.norm());
 }
 
+// The consistency scale multiplies each covariance by max(1, lambda), lambda from the second
+// differences of disjoint solves; with constant motion those differences are pure estimation
+// error, so the scaled NEES must come near its 3 degrees of freedom from above, and the
+// estimates themselves must not change.
+TEST(EventFrontEnd, ConsistencyScaleBringsTheNeesToItsDegreesOfFreedom) {
+  const auto calib = test_camera(mount(false));
+  const auto& events = rotation_events();
+  EventFrontEndOptions off_o, on_o;
+  off_o.consistency_scale = false;
+  on_o.consistency_time_constant_s = 0.05;  // the fixture is short: 40 ms to settle
+  EventFrontEnd off(calib, off_o), on(calib, on_o);
+  off.add_events(events);
+  on.add_events(events);
+  off.flush();
+  on.flush();
+  const auto a = off.take_estimates(), b = on.take_estimates();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].value, b[k].value);
+    const double s = b[k].cov(0, 0) / a[k].cov(0, 0);
+    EXPECT_GE(s, 1.0 - 1e-12);
+    EXPECT_LT((b[k].cov - s * a[k].cov).norm(), 1e-9 * b[k].cov.norm());
+  }
+  const Stats sa = compare(a, kRotW), sb = compare(b, kRotW);
+  std::cout << "NEES " << sa.mean_nees << " unscaled, " << sb.mean_nees << " scaled (last scale "
+            << on.stats().covariance_scale << ")\n";
+  EXPECT_LE(sb.mean_nees, sa.mean_nees);
+  EXPECT_LT(std::abs(sb.mean_nees - 3.0), std::abs(sa.mean_nees - 3.0) + 1e-9);
+}
+
 TEST(EventFrontEnd, TranslationWithRadarVelocityAndLeverArm) {
   const Pose T_B_C = mount(true);
   const auto calib = test_camera(T_B_C);

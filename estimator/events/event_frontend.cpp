@@ -202,9 +202,41 @@ void EventFrontEnd::solve(std::size_t index) {
   VectorEstimate est;
   est.t = t_mid;
   est.value = R_BC_ * last_.w;
-  est.cov = R_BC_ * last_.cov * R_BC_.transpose();
+  const double scale = opt_.consistency_scale ? consistency({t_mid, last_.w, last_.cov}) : 1.0;
+  stats_.covariance_scale = scale;
+  est.cov = scale * (R_BC_ * last_.cov * R_BC_.transpose());
   w_B_ = est.value;
   out_.push_back(est);
+}
+
+// The running scale lambda of the header: z = d^T S^-1 d / 3 from the second difference of
+// solves L slices apart (disjoint flows), lambda += a (min(z, 10 lambda) - lambda) with
+// a = period / tau (one update per solve). Returns max(1, lambda).
+double EventFrontEnd::consistency(const Solved& now) {
+  const std::size_t L = static_cast<std::size_t>(opt_.solve_slices);
+  const TimeNs step = static_cast<TimeNs>(L) * period_ns_;
+  // The solves L and 2 L slices back (disjoint windows), when the front-end made them.
+  const Solved* back[2] = {nullptr, nullptr};
+  for (const Solved& r : recent_) {
+    if (r.t == now.t - step) back[0] = &r;
+    if (r.t == now.t - 2 * step) back[1] = &r;
+  }
+  if (back[0] && back[1]) {
+    const Vec3 d = now.w - 2.0 * back[0]->w + back[1]->w;
+    const Mat3 S = now.cov + 4.0 * back[0]->cov + back[1]->cov;
+    const Eigen::LDLT<Mat3> ldlt(S);
+    if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+      const double z = d.dot(ldlt.solve(d)) / 3.0;
+      if (std::isfinite(z)) {
+        // One update per solve, each of them a period apart.
+        const double a = std::min(1.0, ns_to_s(period_ns_) / opt_.consistency_time_constant_s);
+        lambda_ += a * (std::min(z, 10.0 * lambda_) - lambda_);
+      }
+    }
+  }
+  recent_.push_back(now);
+  while (!recent_.empty() && recent_.front().t < now.t - 2 * step) recent_.pop_front();
+  return std::max(1.0, lambda_);
 }
 
 void EventFrontEnd::flush() {

@@ -250,7 +250,8 @@ EventFrontEndOptions EventFrontEndOptions::from_yaml(const YAML::Node& n) {
   const std::string p;
   check_keys(n, p, {"route", "output_rate_hz", "fits_per_slice", "fit_delay_s", "fit_delay_px",
                     "max_fit_delay_s", "refractory_px", "max_refractory_s", "patch_size_px", "solve_slices",
-                    "velocity_timeout_s", "warm_start", "sae", "plane", "solver"});
+                    "velocity_timeout_s", "warm_start", "consistency_scale", "consistency_time_constant_s",
+                    "sae", "plane", "solver"});
   if (n && n["route"]) {
     std::string r;
     get(n, p, "route", r);
@@ -269,6 +270,8 @@ EventFrontEndOptions EventFrontEndOptions::from_yaml(const YAML::Node& n) {
   get(n, p, "solve_slices", o.solve_slices);
   get(n, p, "velocity_timeout_s", o.velocity_timeout_s);
   get(n, p, "warm_start", o.warm_start);
+  get(n, p, "consistency_scale", o.consistency_scale);
+  get(n, p, "consistency_time_constant_s", o.consistency_time_constant_s);
   if (n && n["sae"]) o.sae = SaeOptions::from_yaml(n["sae"]);
   if (n && n["plane"]) o.plane = PlaneFitOptions::from_yaml(n["plane"]);
   if (n && n["solver"]) o.solver = AngularSolveOptions::from_yaml(n["solver"]);
@@ -291,6 +294,7 @@ void EventFrontEndOptions::validate() const {
   at_least(solve_slices, 1, "solve_slices");
   if (solve_slices > 1000) bad("solve_slices", "must be <= 1000");
   positive(velocity_timeout_s, "velocity_timeout_s");
+  positive(consistency_time_constant_s, "consistency_time_constant_s");
   sae.validate();
   plane.validate();
   solver.validate();
@@ -312,6 +316,9 @@ void EventFrontEndOptions::print(std::ostream& os, int indent) const {
      << s << "solve_slices: " << solve_slices << "  # slices of flows in each solve\n"
      << s << "velocity_timeout_s: " << velocity_timeout_s << "  # older linear velocity: v = 0\n"
      << s << "warm_start: " << (warm_start ? "true" : "false") << "  # seed with the previous w\n"
+     << s << "consistency_scale: " << (consistency_scale ? "true" : "false")
+     << "  # scale covariances by the estimates' own consistency\n"
+     << s << "consistency_time_constant_s: " << consistency_time_constant_s << "  # its averaging time (s)\n"
      << s << "sae:\n";
   sae.print(os, indent + 2);
   os << s << "plane:\n";

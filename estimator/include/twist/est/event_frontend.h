@@ -15,6 +15,14 @@
 // arm: v_C = R_BC^T (v_B + w_B x t_BC) with w_B the latest estimate. Without one (or when the
 // latest velocity is older than velocity_timeout_s) v_C = 0: rotation only (a camera mounted
 // off the body's origin then also sees the flow of its own w_B x t_BC, unmodelled).
+// Covariance: the solver's (model noise, sigma0, spatial jackknife) misses errors that all flows
+// of a solve share (depth model, time-surface bias), and on rendered scenes it was 5-10 times too
+// small in standard deviation (NEES 30-130 for 3). With consistency_scale, the front-end checks
+// it against its own output: estimates L = solve_slices apart use disjoint flows, so for smooth
+// motion the second difference d = w_k - 2 w_{k-L} + w_{k-2L} has covariance
+// S = C_k + 4 C_{k-L} + C_{k-2L}; lambda is a running mean of d^T S^-1 d / 3 (each term capped at
+// 10 lambda, so one wild solve cannot own it), and the covariances leave scaled by max(1, lambda).
+// Motion that bends within 2 L slices inflates d too: the scale errs on the safe side.
 // Memory is bounded: the SAE, the flows of solve_slices slices and the estimates not yet taken.
 #pragma once
 
@@ -58,6 +66,8 @@ struct EventFrontEndOptions {
                                      // information, since neighbours share their flows)
   double velocity_timeout_s = 0.2;   // a linear velocity older than this is ignored (v = 0)
   bool warm_start = true;            // seed each solve's noise model with the previous w
+  bool consistency_scale = true;     // scale covariances by the estimates' own consistency
+  double consistency_time_constant_s = 0.5;  // averaging time of that scale (s)
   SaeOptions sae;                    // surface of active events
   PlaneFitOptions plane;             // local plane fit
   AngularSolveOptions solver;        // angular-velocity solve
@@ -75,6 +85,7 @@ struct EventFrontEndStats {
   std::uint64_t slices = 0;           // slices closed with events in them
   std::uint64_t estimates = 0;        // of them, solved
   std::uint64_t fits_dropped_at_end = 0;  // chosen events the stream ended before fitting
+  double covariance_scale = 1.0;      // the consistency scale applied to the latest estimate
   std::string last_refusal;           // the solver's latest reason for refusing a slice
 };
 
@@ -146,6 +157,15 @@ class EventFrontEnd {
   std::deque<Event> pending_;  // events chosen for a fit, waiting for fit_delay_s
   std::vector<FlowMeasurement> solve_flows_;
 
+  // The last 2 solve_slices + 1 solves (stamp, w_C, unscaled cov) and the running scale.
+  struct Solved {
+    TimeNs t;
+    Vec3 w;
+    Mat3 cov;
+  };
+  std::deque<Solved> recent_;
+  double lambda_ = 1.0;
+  double consistency(const Solved& now);
   std::optional<Vec3> w_B_;  // latest estimate (lever arm, warm start)
   std::optional<std::pair<TimeNs, Vec3>> v_B_;
   AngularSolveResult last_;

@@ -100,7 +100,11 @@ struct SmootherOptions {
                                          // (3: the twins and agile profiles translate gently; on
                                          // simulated 1 s road data 3 / 10 / 30 gave 0.0082 / 0.0094 /
                                          // 0.0100 m/s linear AVE against 0.0091 of the front-end)
-  double jerk_noise_angular = 100.0;     // same for w_B, rad/s^3/sqrt(Hz); 0: off
+  double jerk_noise_angular = 1000.0;    // same for w_B, rad/s^3/sqrt(Hz); 0: off (at 100 the
+                                         // spline could not follow a 30-40 rad/s random tumble
+                                         // and the robust loss then dropped the measurements:
+                                         // 8 / 22 rad/s AVE against 0.28 / 0.52 at 1000; the 10 s
+                                         // twins moved by less than 0.001 rad/s)
   bool estimate_time_offsets = false;    // estimate the camera clock offset (radar clock = base);
                                          //   held until observable: 2 radar mounts, or flows + radar
   bool estimate_radar_time_offsets = false;  // also those of the radars but the reference one
