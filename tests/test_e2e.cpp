@@ -15,18 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-int tool(const std::string& args, const fs::path& log) {
-  const std::string cmd = std::string(TWIST_BIN_DIR) + "/" + args + " > " + log.string() + " 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
+using twist::test::run_tool;
+using twist::test::slurp;
 
 // The value of `key` inside the object `part` of twist-eval's JSON; NaN when absent.
 double json_value(const std::string& json, const std::string& part, const std::string& key) {
@@ -49,10 +39,10 @@ Result run(const std::string& name, const std::string& scene, const std::string&
   std::ostringstream gen;
   gen << "twist-gen -q --scene " << scene << " --profile " << profile << " --duration " << duration
       << " --seed 1 --noise " << noise << " --out " << (dir / "seq").string();
-  EXPECT_EQ(tool(gen.str(), dir / "gen.log"), 0) << slurp(dir / "gen.log");
-  EXPECT_EQ(tool("twist-estimate -q --seq " + (dir / "seq").string() + " --out " + (dir / "est").string(), dir / "est.log"), 0)
+  EXPECT_EQ(run_tool(gen.str(), dir / "gen.log"), 0) << slurp(dir / "gen.log");
+  EXPECT_EQ(run_tool("twist-estimate -q --seq " + (dir / "seq").string() + " --out " + (dir / "est").string(), dir / "est.log"), 0)
       << slurp(dir / "est.log");
-  EXPECT_EQ(tool("twist-eval --seq " + (dir / "seq").string() + " --est " + (dir / "est").string() + " --json " +
+  EXPECT_EQ(run_tool("twist-eval --seq " + (dir / "seq").string() + " --est " + (dir / "est").string() + " --json " +
                      (dir / "eval.json").string(), dir / "eval.log"), 0)
       << slurp(dir / "eval.log");
   const std::string j = slurp(dir / "eval.json");

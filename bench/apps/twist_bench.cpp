@@ -1,5 +1,6 @@
 // twist-bench: the paper's tables on synthetic twins (accuracy), the angular-rate sweep
-// (stress) and the speed of every part (speed).
+// (stress), the speed of every part (speed), and the event front-end's normal flows against the
+// scene's true motion field (flowcheck).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -11,12 +12,18 @@
 #include <sstream>
 #include <thread>
 
+#include <mujoco/mujoco.h>
+
 #include "twist/error.h"
+#include "twist/est/angular_velocity.h"
+#include "twist/est/event_frontend.h"
 #include "twist/est/pipeline.h"
 #include "twist/eval/metrics.h"
 #include "twist/eval/plot.h"
 #include "twist/gen/sequence_gen.h"
+#include "twist/io/events.h"
 #include "twist/io/sequence.h"
+#include "twist/sim/world.h"
 
 namespace fs = std::filesystem;
 using namespace twist;
@@ -310,10 +317,100 @@ int speed(const fs::path& out, int repeats, bool quiet) {
   return 0;
 }
 
+// Ground truth at t by linear interpolation (slerp for the attitude).
+GroundTruthSample gt_at(const std::vector<GroundTruthSample>& gt, TimeNs t) {
+  auto it = std::lower_bound(gt.begin(), gt.end(), t,
+                             [](const GroundTruthSample& g, TimeNs x) { return g.t < x; });
+  if (it == gt.begin()) return gt.front();
+  if (it == gt.end()) return gt.back();
+  const GroundTruthSample& a = *(it - 1);
+  const GroundTruthSample& b = *it;
+  const double u = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
+  GroundTruthSample g;
+  g.t = t;
+  g.T_W_B.q = a.T_W_B.q.slerp(u, b.T_W_B.q);
+  g.T_W_B.t = (1 - u) * a.T_W_B.t + u * b.T_W_B.t;
+  g.v_B = (1 - u) * a.v_B + u * b.v_B;
+  g.w_B = (1 - u) * a.w_B + u * b.w_B;
+  return g;
+}
+
+// The front-end's flows against the truth: it runs with the true v_B as its radar, and every
+// flow of every solve gets the true motion field at its pixel and time. The depth is a ray cast
+// (mj_ray on the scene's static geometry) from the true camera pose along the flow's ray, so
+//   x_dot = rho A(x) v_C + B(x) w_C,  rho = 1 / z,  and the relative error is |g^T x_dot - 1|
+// (g^T x_dot = 1 for a perfect normal flow). What found the scenes' z-fighting: there the median
+// was 1.0, now it is about 0.05. Moving (mocap) bodies are cast where the scene file puts them.
+int flowcheck(const fs::path& seq, const std::string& scene_dir, double seconds, const std::string& json_path) {
+  const auto info = io::read_sequence_info(seq / "sequence.yaml");
+  if (!info.camera) throw InputError((seq / "sequence.yaml").string(), "camera", "the sequence has no camera");
+  const fs::path scene = fs::path(scene_dir) / (info.scene + ".xml");
+  char err[1000] = "";
+  mjModel* m = mj_loadXML(scene.string().c_str(), nullptr, err, sizeof err);
+  if (!m) throw InputError(scene.string(), "", std::string("MuJoCo cannot load it: ") + err);
+  mjData* d = mj_makeData(m);
+  mj_forward(m, d);
+  const auto gt = io::read_groundtruth_csv(seq / "groundtruth.csv");
+  const CameraCalibration& cam = *info.camera;
+  const Mat3 R_BC = cam.T_B_S.R();
+  const Vec3 t_BC = cam.T_B_S.t;
+  est::EventFrontEnd fe(cam, est::EventFrontEndOptions{});
+  io::EventReader reader(seq / "events.h5", cam.width, cam.height);
+  std::vector<Event> chunk;
+  std::vector<double> rel;
+  double ang_err = 0;
+  int solves = 0;
+  const TimeNs t_end = s_to_ns(seconds);
+  bool done = false;
+  while (!done && reader.read(chunk, 1 << 16)) {
+    for (std::size_t i = 0; i < chunk.size() && !done; i += 2000) {
+      const std::size_t n = std::min<std::size_t>(2000, chunk.size() - i);
+      if (chunk[i].t > t_end) {
+        done = true;
+        break;
+      }
+      fe.set_linear_velocity(chunk[i].t + cam.time_offset_ns, gt_at(gt, chunk[i].t + cam.time_offset_ns).v_B);
+      fe.add_events(chunk.data() + i, n);
+      const auto est = fe.take_estimates();
+      if (est.empty()) continue;
+      ++solves;
+      ang_err += (est.back().value - gt_at(gt, est.back().t).w_B).norm();
+      for (const auto& f : fe.last_flows()) {
+        const GroundTruthSample g = gt_at(gt, f.t + cam.time_offset_ns);
+        const Mat3 R_WC = g.T_W_B.R() * R_BC;
+        const Vec3 p = g.T_W_B * t_BC, dir = R_WC * Vec3(f.x.x(), f.x.y(), 1.0);
+        const mjtNum pnt[3] = {p.x(), p.y(), p.z()}, vec[3] = {dir.x(), dir.y(), dir.z()};
+        int geom = -1;
+        const double z = mj_ray(m, d, pnt, vec, nullptr, 1, -1, &geom);  // along (x, y, 1): z
+        const double rho = z > 0 ? 1.0 / z : 0.0;
+        const Vec3 w_C = R_BC.transpose() * g.w_B, v_C = R_BC.transpose() * (g.v_B + g.w_B.cross(t_BC));
+        const Vec2 xdot = rho * est::motion_A(f.x) * v_C + est::motion_B(f.x) * w_C;
+        rel.push_back(std::abs(f.g.dot(xdot) - 1.0));
+      }
+    }
+  }
+  mj_deleteData(d);
+  mj_deleteModel(m);
+  if (rel.empty()) throw InputError(seq.string(), "", "the front-end solved no slice in the first " + std::to_string(seconds) + " s");
+  std::sort(rel.begin(), rel.end());
+  auto q = [&](double f) { return rel[std::min(rel.size() - 1, static_cast<std::size_t>(f * rel.size()))]; };
+  const double within = static_cast<double>(std::lower_bound(rel.begin(), rel.end(), 0.1) - rel.begin()) / rel.size();
+  std::cout << "flowcheck " << seq.string() << ": " << rel.size() << " flows of " << solves
+            << " solves; relative normal-speed error median " << q(0.5) << ", p75 " << q(0.75) << ", p90 "
+            << q(0.9) << ", within 10%: " << 100 * within << "%; front-end angular error (true v) "
+            << ang_err / solves << " rad/s\n";
+  if (!json_path.empty()) {
+    std::ofstream(json_path) << "{\"flows\": " << rel.size() << ", \"solves\": " << solves << ", \"median\": " << q(0.5)
+                             << ", \"p75\": " << q(0.75) << ", \"p90\": " << q(0.9) << ", \"within_10\": " << within
+                             << ", \"angular_error\": " << ang_err / solves << "}\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"twist-bench: accuracy tables, the angular-rate stress sweep and speed"};
+  CLI::App app{"twist-bench: accuracy tables, the angular-rate stress sweep, speed and the flow check"};
   app.require_subcommand(1);
   std::string out = "out/bench";
   double duration = 10.0, stress_duration = 1.0;
@@ -331,12 +428,20 @@ int main(int argc, char** argv) {
   auto* sp = app.add_subcommand("speed", "time of every part");
   sp->add_option("--out", out, "output folder")->capture_default_str();
   sp->add_option("--repeats", repeats, "repeats (median)")->capture_default_str();
+  std::string fc_seq, fc_scenes = sim::kDefaultSceneDir, fc_json;
+  double fc_seconds = 1.0;
+  auto* fc = app.add_subcommand("flowcheck", "the event front-end's normal flows against the scene's true motion field");
+  fc->add_option("--seq", fc_seq, "simulated sequence folder")->required();
+  fc->add_option("--scene-dir", fc_scenes, "folder of the MJCF scenes")->capture_default_str();
+  fc->add_option("--seconds", fc_seconds, "check the first seconds")->capture_default_str();
+  fc->add_option("--json", fc_json, "also write the statistics as JSON");
   app.add_flag("-q,--quiet", quiet, "less output");
   CLI11_PARSE(app, argc, argv);
   try {
     if (*acc) return accuracy(out, duration, !no_tight, quiet);
     if (*st) return stress(out, stress_duration, rates, quiet);
     if (*sp) return speed(out, repeats, quiet);
+    if (*fc) return flowcheck(fc_seq, fc_scenes, fc_seconds, fc_json);
   } catch (const std::exception& e) {
     std::cerr << "twist-bench: error: " << e.what() << "\n";
     return 1;
