@@ -212,17 +212,17 @@ void EventFrontEnd::solve(std::size_t index) {
 // The running scale lambda of the header: z = d^T S^-1 d / 3 from the second difference of
 // solves L slices apart (disjoint flows), lambda += a (min(z, 10 lambda) - lambda) with
 // a = period / tau (one update per solve). Returns max(1, lambda).
-double EventFrontEnd::consistency(const Solved& now) {
+double EventFrontEnd::consistency(const VectorEstimate& now) {
   const std::size_t L = static_cast<std::size_t>(opt_.solve_slices);
   const TimeNs step = static_cast<TimeNs>(L) * period_ns_;
   // The solves L and 2 L slices back (disjoint windows), when the front-end made them.
-  const Solved* back[2] = {nullptr, nullptr};
-  for (const Solved& r : recent_) {
+  const VectorEstimate* back[2] = {nullptr, nullptr};
+  for (const VectorEstimate& r : recent_) {
     if (r.t == now.t - step) back[0] = &r;
     if (r.t == now.t - 2 * step) back[1] = &r;
   }
   if (back[0] && back[1]) {
-    const Vec3 d = now.w - 2.0 * back[0]->w + back[1]->w;
+    const Vec3 d = now.value - 2.0 * back[0]->value + back[1]->value;
     const Mat3 S = now.cov + 4.0 * back[0]->cov + back[1]->cov;
     const Eigen::LDLT<Mat3> ldlt(S);
     if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {

@@ -158,14 +158,9 @@ class EventFrontEnd {
   std::vector<FlowMeasurement> solve_flows_;
 
   // The last 2 solve_slices + 1 solves (stamp, w_C, unscaled cov) and the running scale.
-  struct Solved {
-    TimeNs t;
-    Vec3 w;
-    Mat3 cov;
-  };
-  std::deque<Solved> recent_;
+  std::deque<VectorEstimate> recent_;
   double lambda_ = 1.0;
-  double consistency(const Solved& now);
+  double consistency(const VectorEstimate& now);
   std::optional<Vec3> w_B_;  // latest estimate (lever arm, warm start)
   std::optional<std::pair<TimeNs, Vec3>> v_B_;
   AngularSolveResult last_;
