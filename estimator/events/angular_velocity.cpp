@@ -133,6 +133,39 @@ struct State {
   std::vector<std::uint8_t> elim;
 };
 
+// One patch's share of the normal equations in (w, rho_k), over its rows with W > 0:
+//   Hbb = sum W b b^T, rb = sum W b y, h = sum W a^2 + prior_h, u = sum W a b,
+//   q = sum W a y + prior_h prior_m, hb = sum W |b|^2,
+// and with rho_k eliminated (Schur complement): H_k = Hbb - u u^T / h, y_k = rb - u q / h.
+struct PatchSums {
+  Mat3 Hbb = Mat3::Zero();
+  Vec3 rb = Vec3::Zero(), u = Vec3::Zero();
+  double h = 0, q = 0, hb = 0;
+  int first = -1;  // the patch's first row with W > 0 (-1: none)
+  // v = 0 (or a patch seen along v) leaves rho_k unobservable and irrelevant: not eliminated.
+  bool eliminates() const { return h > 1e-20 * hb && h > 0; }
+  Mat3 H() const { return eliminates() ? Mat3(Hbb - u * u.transpose() / h) : Hbb; }
+  Vec3 y() const { return eliminates() ? Vec3(rb - u * (q / h)) : rb; }
+};
+
+PatchSums patch_sums(const Rows& R, int k, const std::vector<double>& W) {
+  PatchSums s;
+  s.h = R.prior_h;
+  s.q = R.prior_h * R.prior_m;
+  for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
+    const int i = R.groups.order[j];
+    if (W[i] <= 0) continue;
+    if (s.first < 0) s.first = i;
+    s.Hbb.noalias() += W[i] * R.b[i] * R.b[i].transpose();
+    s.rb += (W[i] * R.y[i]) * R.b[i];
+    s.h += W[i] * R.a[i] * R.a[i];
+    s.u += (W[i] * R.a[i]) * R.b[i];
+    s.q += W[i] * R.a[i] * R.y[i];
+    s.hb += W[i] * R.b[i].squaredNorm();
+  }
+  return s;
+}
+
 // rho_k minimising sum_k W (b^T w + rho a - y)^2 (+ prior_h (rho - prior_m)^2); elim_k when
 // the patch constrains rho (h_k > 0 relative to its rows).
 void solve_rho(const Rows& R, const std::vector<double>& W, State& st,
@@ -149,7 +182,7 @@ void solve_rho(const Rows& R, const std::vector<double>& W, State& st,
       q += W[i] * R.a[i] * (R.y[i] - R.b[i].dot(st.w));
       hb += W[i] * R.b[i].squaredNorm();
     }
-    if (h > 1e-20 * hb && h > 0) {
+    if (h > 1e-20 * hb && h > 0) {  // PatchSums::eliminates, on the rows in `use`
       st.elim[k] = 1;
       st.rho[k] = q / h;
     }
@@ -196,22 +229,9 @@ bool solve_w(const Rows& R, const std::vector<double>& W, Vec3& w, Mat3& H, doub
   Vec3 rhs = Vec3::Zero();
   const int K = R.patches();
   for (int k = 0; k < K; ++k) {
-    double h = R.prior_h, q = R.prior_h * R.prior_m, hb = 0;
-    Vec3 u = Vec3::Zero();
-    for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
-      const int i = R.groups.order[j];
-      H.noalias() += W[i] * R.b[i] * R.b[i].transpose();
-      rhs += (W[i] * R.y[i]) * R.b[i];
-      h += W[i] * R.a[i] * R.a[i];
-      u += (W[i] * R.a[i]) * R.b[i];
-      q += W[i] * R.a[i] * R.y[i];
-      hb += W[i] * R.b[i].squaredNorm();
-    }
-    // v = 0 (or a patch seen along v) leaves rho_k unobservable and irrelevant.
-    if (h > 1e-20 * hb && h > 0) {
-      H.noalias() -= u * u.transpose() / h;
-      rhs -= u * (q / h);
-    }
+    const PatchSums s = patch_sums(R, k, W);
+    H += s.H();
+    rhs += s.y();
   }
   if (!(condition(H) <= max_cond)) return false;
   w = H.ldlt().solve(rhs);
@@ -334,27 +354,11 @@ double block_jackknife(const Rows& R, const std::vector<double>& W, int B, const
   Mat3 H = Mat3::Zero();
   Vec3 y = Vec3::Zero();
   for (int k = 0; k < K; ++k) {
-    Mat3 Hk = Mat3::Zero();
-    Vec3 rk = Vec3::Zero(), u = Vec3::Zero();
-    double h = R.prior_h, q = R.prior_h * R.prior_m, hb = 0;
-    int first = -1;
-    for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
-      const int i = R.groups.order[j];
-      if (W[i] <= 0) continue;
-      if (first < 0) first = i;
-      Hk.noalias() += W[i] * R.b[i] * R.b[i].transpose();
-      rk += (W[i] * R.y[i]) * R.b[i];
-      h += W[i] * R.a[i] * R.a[i];
-      u += (W[i] * R.a[i]) * R.b[i];
-      q += W[i] * R.a[i] * R.y[i];
-      hb += W[i] * R.b[i].squaredNorm();
-    }
-    if (first < 0) continue;
-    if (h > 1e-20 * hb && h > 0) {
-      Hk.noalias() -= u * u.transpose() / h;
-      rk -= u * (q / h);
-    }
-    const Vec2 f = (R.x[first] - lo).cwiseQuotient(hi - lo);
+    const PatchSums s = patch_sums(R, k, W);
+    if (s.first < 0) continue;
+    const Mat3 Hk = s.H();
+    const Vec3 rk = s.y();
+    const Vec2 f = (R.x[s.first] - lo).cwiseQuotient(hi - lo);
     const int bx = std::min(B - 1, static_cast<int>(f.x() * B));
     const int by = std::min(B - 1, static_cast<int>(f.y() * B));
     const std::size_t g = static_cast<std::size_t>(by * B + bx);
@@ -451,15 +455,10 @@ AngularSolveResult irls(const Rows& R, const AngularSolveOptions& o, const Vec3*
   auto studentise = [&](const Mat3& Hs) {
     const Mat3 Hi = Hs.inverse();
     for (int k = 0; k < K; ++k) {
-      double h = R.prior_h, hb = 0;
-      Vec3 u = Vec3::Zero();
-      for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
-        const int i = R.groups.order[j];
-        h += W[i] * R.a[i] * R.a[i];
-        u += (W[i] * R.a[i]) * R.b[i];
-        hb += W[i] * R.b[i].squaredNorm();
-      }
-      const bool el = h > 1e-20 * hb && h > 0;
+      const PatchSums s = patch_sums(R, k, W);
+      const double h = s.h;
+      const Vec3& u = s.u;
+      const bool el = s.eliminates();
       for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
         const int i = R.groups.order[j];
         const bool fitted = W[i] > 0;
