@@ -1,16 +1,29 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages that twist needs to build, test and simulate.
 # Idempotent: when everything is already there it prints nothing and exits 0.
+#   ./setup.sh          install what is missing
+#   ./setup.sh --list   print the package list, one a line (read by tests/test_setup.sh, which
+#                       checks that every file the build and the tests use comes from it)
 set -euo pipefail
 
 PKGS=(
+  # toolchain: a minimal Debian 12 root has none of it
   g++ cmake make git pkg-config ca-certificates
-  libeigen3-dev libceres-dev
+  # estimator
+  libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev libhdf5-dev
+  libopencv-dev
+  # simulator: MuJoCo's CMake config needs Qhull beside it; FindOpenGL's EGL and OpenGL
+  # components need libEGL.so and libOpenGL.so (GLVND); Mesa gives the headless llvmpipe driver
   libmujoco-dev libqhull-dev
-  libegl-dev libegl1 libgl-dev libgl1-mesa-dri libegl-mesa0
-  libopencv-dev libhdf5-dev libyaml-cpp-dev libcli11-dev
+  libegl-dev libegl1 libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0
+  # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )
+
+if [ "${1:-}" = "--list" ]; then
+  printf '%s\n' "${PKGS[@]}"
+  exit 0
+fi
 
 missing=()
 for p in "${PKGS[@]}"; do

@@ -40,3 +40,19 @@ foreach(_t ${_tests})
     PROPERTIES LABELS "${_labels}" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
                ENVIRONMENT "TWIST_SHARED_DATA_DIR=${TWIST_SHARED_DATA_DIR}")
 endforeach()
+
+# setup.sh is complete: every header, library and config the build used, and every shared
+# library a short run of the tools loaded (Mesa's dlopen'd driver included), comes from a package
+# setup.sh installs or pulls in. Catches what a fresh Debian 12 lacks though this machine has it.
+set(_probe_dir ${CMAKE_BINARY_DIR}/tests/setup_probe)
+if(TARGET twist-gen AND TARGET twist-eval)
+  set(_probe bash -c "rm -rf ${_probe_dir} && \
+$<TARGET_FILE:twist-gen> -q --scene room --profile spin --duration 0.05 --seed 1 --out ${_probe_dir}/seq && \
+$<TARGET_FILE:twist-estimate> --seq ${_probe_dir}/seq --out ${_probe_dir}/est && \
+$<TARGET_FILE:twist-eval> --seq ${_probe_dir}/seq --est ${_probe_dir}/est --plots ${_probe_dir}/plots")
+else()
+  set(_probe bash -c "$<TARGET_FILE:twist-estimate> --help")
+endif()
+add_test(NAME setup_complete
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_setup.sh ${CMAKE_SOURCE_DIR}/setup.sh ${CMAKE_BINARY_DIR} -- ${_probe})
+set_tests_properties(setup_complete PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300)
