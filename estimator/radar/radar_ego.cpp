@@ -466,41 +466,68 @@ Mat3 radar_point_covariance(const Vec3& p, const RadarNoise& noise) {
   return G * var.asDiagonal() * G.transpose();
 }
 
-RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibration& radar,
-                                       const RadarEgoOptions& opt, std::uint64_t seed) {
-  Prepared P;
-  if (std::string bad = prepare(scan, radar, opt, P); !bad.empty()) return refuse(bad);
-  const double k2 = opt.inlier_sigma * opt.inlier_sigma;
-  RadarEgoResult res;
+namespace {
 
-  // Standing still: most |d_i| within the gate of v = 0. Fit those; if the fit is
-  // indistinguishable from 0 (chi-square test of v^T Sigma^-1 v), report v = 0.
-  if (opt.zero_velocity_test) {
-    // At v = 0, s_i = s_d: the share of |d_i| <= k s_d is a plain count (a moving radar
-    // fails it here and pays nothing more).
-    const double share = (std::as_const(P).col(kD).square() <= k2 * P.sd2).count();
-    const int count = share >= opt.zero_velocity_fraction * P.n ? gate(P, Vec3::Zero(), k2) : 0;
-    if (count >= opt.zero_velocity_fraction * P.n && count >= opt.min_inliers) {
-      Vec3 v = Vec3::Zero();
-      double cond = kInf;
-      Fit fit;
-      bool converged = false;
-      if (iterate_fit(P, v, RadarLoss::kNone, 1.0, 1, opt.max_condition, cond, converged) &&
-          final_fit(P, v, RadarLoss::kNone, 1.0, opt.max_condition, fit) &&
-          v.dot(fit.info * v) <= chi2_quantile(P.m, opt.zero_velocity_chi2)) {
-        final_fit(P, Vec3::Zero(), RadarLoss::kNone, 1.0, opt.max_condition, fit);  // s_i = s_d
-        finish(P, fit, opt, res);
-        res.zero_velocity = true;
-        return res;
-      }
-    }
+// Standing still: most |d_i| within the gate of v = 0. Fit those; if the fit is
+// indistinguishable from 0 (chi-square test of v^T Sigma^-1 v), report v = 0 in res.
+bool zero_velocity(Prepared& P, const RadarEgoOptions& opt, double k2, RadarEgoResult& res) {
+  // At v = 0, s_i = s_d: the share of |d_i| <= k s_d is a plain count (a moving radar
+  // fails it here and pays nothing more).
+  const double share = (std::as_const(P).col(kD).square() <= k2 * P.sd2).count();
+  const int count = share >= opt.zero_velocity_fraction * P.n ? gate(P, Vec3::Zero(), k2) : 0;
+  if (!(count >= opt.zero_velocity_fraction * P.n && count >= opt.min_inliers)) return false;
+  Vec3 v = Vec3::Zero();
+  double cond = kInf;
+  Fit fit;
+  bool converged = false;
+  if (iterate_fit(P, v, RadarLoss::kNone, 1.0, 1, opt.max_condition, cond, converged) &&
+      final_fit(P, v, RadarLoss::kNone, 1.0, opt.max_condition, fit) &&
+      v.dot(fit.info * v) <= chi2_quantile(P.m, opt.zero_velocity_chi2)) {
+    final_fit(P, Vec3::Zero(), RadarLoss::kNone, 1.0, opt.max_condition, fit);  // s_i = s_d
+    finish(P, fit, opt, res);
+    res.zero_velocity = true;
+    return true;
   }
+  return false;
+}
 
-  // RANSAC. v = 0 is the first hypothesis; then minimal samples with an adaptive count
-  //   N = log(1 - p) / log(1 - w^m),  w = best inlier share so far.
+// The velocity of a minimal sample idx (2 detections of a 2-D radar, 3 of a 3-D one), or false
+// when their directions are (nearly) dependent.
+bool minimal_solve(const Prepared& P, const int* idx, double min_det, Vec3& v) {
+  v = Vec3::Zero();
+  if (P.planar) {
+    // [h1; h2] v = -[d1; d2]
+    const int a = idx[0], b = idx[1];
+    const double det = P.at(kHx, a) * P.at(kHy, b) - P.at(kHy, a) * P.at(kHx, b);
+    if (std::abs(det) < min_det) return false;
+    v.x() = (-P.at(kD, a) * P.at(kHy, b) + P.at(kD, b) * P.at(kHy, a)) / det;
+    v.y() = (P.at(kD, a) * P.at(kHx, b) - P.at(kD, b) * P.at(kHx, a)) / det;
+    return true;
+  }
+  // H^-1 = [h2 x h3, h3 x h1, h1 x h2] / det,  v = -H^-1 d
+  auto h = [&](int i) { return Vec3(P.at(kHx, i), P.at(kHy, i), P.at(kHz, i)); };
+  const Vec3 h1 = h(idx[0]), h2 = h(idx[1]), h3 = h(idx[2]);
+  const Vec3 c1 = h2.cross(h3), c2 = h3.cross(h1), c3 = h1.cross(h2);
+  const double det = h1.dot(c1);
+  if (std::abs(det) < min_det) return false;
+  v = -(P.at(kD, idx[0]) * c1 + P.at(kD, idx[1]) * c2 + P.at(kD, idx[2]) * c3) / det;
+  return true;
+}
+
+struct Consensus {
+  Vec3 v = Vec3::Zero();  // the best hypothesis
+  int inliers = 0;        // its inlier count
+  int iterations = 0;
+  int degenerate = 0;     // samples with dependent directions
+};
+
+// RANSAC. v = 0 is the first hypothesis; then minimal samples with an adaptive count
+//   N = log(1 - p) / log(1 - w^m),  w = best inlier share so far.
+// Ties in the count go to the lower MSAC cost.
+Consensus ransac(const Prepared& P, const RadarEgoOptions& opt, double k2, std::uint64_t seed) {
   Rng rng(seed);
-  Vec3 best_v = Vec3::Zero();
-  int best = count_inliers(P, best_v, k2, 0);
+  Consensus best;
+  best.inliers = count_inliers(P, best.v, k2, 0);
   double best_cost = -1.0;  // computed lazily, on a tie
   const double log_fail = std::log(1.0 - opt.success_probability);
   auto needed = [&](int count) {
@@ -512,8 +539,8 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
     return static_cast<int>(std::clamp(it, static_cast<double>(opt.min_iterations),
                                        static_cast<double>(opt.max_iterations)));
   };
-  int target = needed(best);
-  int iter = 0, degenerate = 0;
+  int target = needed(best.inliers);
+  int iter = 0;
   int idx[3] = {0, 0, 0};
   for (; iter < target; ++iter) {
     for (int j = 0; j < P.m; ++j) {
@@ -524,34 +551,16 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
         for (int k = 0; k < j; ++k) fresh = fresh && idx[k] != idx[j];
       } while (!fresh);
     }
-    Vec3 v = Vec3::Zero();
-    if (P.planar) {
-      // [h1; h2] v = -[d1; d2]
-      const int a = idx[0], b = idx[1];
-      const double det = P.at(kHx, a) * P.at(kHy, b) - P.at(kHy, a) * P.at(kHx, b);
-      if (std::abs(det) < opt.min_sample_det) {
-        ++degenerate;
-        continue;
-      }
-      v.x() = (-P.at(kD, a) * P.at(kHy, b) + P.at(kD, b) * P.at(kHy, a)) / det;
-      v.y() = (P.at(kD, a) * P.at(kHx, b) - P.at(kD, b) * P.at(kHx, a)) / det;
-    } else {
-      // H^-1 = [h2 x h3, h3 x h1, h1 x h2] / det,  v = -H^-1 d
-      auto h = [&](int i) { return Vec3(P.at(kHx, i), P.at(kHy, i), P.at(kHz, i)); };
-      const Vec3 h1 = h(idx[0]), h2 = h(idx[1]), h3 = h(idx[2]);
-      const Vec3 c1 = h2.cross(h3), c2 = h3.cross(h1), c3 = h1.cross(h2);
-      const double det = h1.dot(c1);
-      if (std::abs(det) < opt.min_sample_det) {
-        ++degenerate;
-        continue;
-      }
-      v = -(P.at(kD, idx[0]) * c1 + P.at(kD, idx[1]) * c2 + P.at(kD, idx[2]) * c3) / det;
+    Vec3 v;
+    if (!minimal_solve(P, idx, opt.min_sample_det, v)) {
+      ++best.degenerate;
+      continue;
     }
     if (!(v.norm() <= opt.max_speed)) continue;
-    const int c = count_inliers(P, v, k2, best);
-    if (c < best) continue;
-    if (c == best) {
-      if (best_cost < 0.0) best_cost = msac_cost(P, best_v, k2);
+    const int c = count_inliers(P, v, k2, best.inliers);
+    if (c < best.inliers) continue;
+    if (c == best.inliers) {
+      if (best_cost < 0.0) best_cost = msac_cost(P, best.v, k2);
       const double cost = msac_cost(P, v, k2);
       if (cost >= best_cost) continue;
       best_cost = cost;
@@ -559,21 +568,23 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
       best_cost = -1.0;
       target = needed(c);
     }
-    best = c;
-    best_v = v;
+    best.inliers = c;
+    best.v = v;
   }
-  res.iterations = iter;
-  if (iter > 0 && degenerate == iter)
-    return refuse("degenerate geometry: the directions of all " + std::to_string(iter) +
-                      " minimal samples are (nearly) linearly dependent (the detections lie "
-                      "along too few bearings)",
-                  iter);
-  if (std::string bad = count_refusal(best, P.n, opt); !bad.empty()) return refuse(bad, iter);
+  best.iterations = iter;
+  return best;
+}
 
-  // Refit on the consensus, regate every detection with the refit and refit again (the
-  // minimal-sample velocity is noisy, so its gate is too), until the inliers stay the same.
-  gate(P, best_v, k2);
-  Vec3 v = best_v;
+// Refit on the consensus, regate every detection with the refit and refit again (the
+// minimal-sample velocity is noisy, so its gate is too), until the inliers stay the same.
+// Then, while the data say the noise is larger than calibrated (chi2 / dof > 1), scale every
+// s_i^2 by the ratio, regate, refit, until consistent. Scaling the covariance alone would keep
+// a gate that cuts the true residuals' tails, and chi2 of a truncated set understates the ratio.
+RadarEgoResult refine(Prepared& P, const Vec3& v_consensus, const RadarEgoOptions& opt, double k2,
+                      RadarEgoResult res) {
+  const int iter = res.iterations;
+  gate(P, v_consensus, k2);
+  Vec3 v = v_consensus;
   double cond = kInf;
   const double kr2 = opt.refit_sigma * opt.refit_sigma;
   bool converged = false;
@@ -594,9 +605,6 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
   Fit fit;
   if (!final_fit(P, v, opt.loss, opt.loss_scale, opt.max_condition, fit))
     return refuse(cond_refusal(fit.cond, opt), iter);
-  // The data say the noise is larger than calibrated (chi2 / dof > 1): scale every s_i^2 by
-  // the ratio, regate, refit, until consistent. Scaling the covariance alone would keep a gate
-  // that cuts the true residuals' tails, and chi2 of a truncated set understates the ratio.
   for (int round = 0; opt.inflate_covariance && round < 10; ++round) {
     const int dof = fit_dof(P, fit);
     const double ratio = dof > 0 ? fit.chi2 / dof : 1.0;
@@ -613,6 +621,27 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
   }
   finish(P, fit, opt, res);
   return res;
+}
+
+}  // namespace
+
+RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibration& radar,
+                                       const RadarEgoOptions& opt, std::uint64_t seed) {
+  Prepared P;
+  if (std::string bad = prepare(scan, radar, opt, P); !bad.empty()) return refuse(bad);
+  const double k2 = opt.inlier_sigma * opt.inlier_sigma;
+  RadarEgoResult res;
+  if (opt.zero_velocity_test && zero_velocity(P, opt, k2, res)) return res;
+  const Consensus best = ransac(P, opt, k2, seed);
+  const int iter = best.iterations;
+  res.iterations = iter;
+  if (iter > 0 && best.degenerate == iter)
+    return refuse("degenerate geometry: the directions of all " + std::to_string(iter) +
+                      " minimal samples are (nearly) linearly dependent (the detections lie "
+                      "along too few bearings)",
+                  iter);
+  if (std::string bad = count_refusal(best.inliers, P.n, opt); !bad.empty()) return refuse(bad, iter);
+  return refine(P, best.v, opt, k2, res);
 }
 
 RadarEgoResult estimate_radar_velocity_lsq(const RadarScan& scan, const RadarCalibration& radar,
