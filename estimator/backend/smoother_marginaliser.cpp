@@ -1,0 +1,210 @@
+#include "smoother_marginaliser.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "twist/est/information.h"
+#include "twist/est/smoother_costs.h"
+
+namespace twist::est::detail {
+namespace {
+
+// A patch inverse depth's coupling h_l touches only the blocks of its patch: kept sparse.
+struct Local {
+  double hll = 0, gl = 0;
+  std::vector<int> idx;
+  std::vector<double> h;
+};
+
+// The term's Jacobian at the current values; `idx` maps its columns to the n variables (-1:
+// not one of them), `local_col` names the inverse-depth column (-1: none).
+struct TermJacobian {
+  Eigen::MatrixXd J;
+  Eigen::VectorXd r;
+  std::vector<int> idx;
+  const double* local_block = nullptr;
+  int local_col = -1;
+};
+
+void evaluate(const Term& t, const std::unordered_map<const double*, int>& index, const ClockSet& clocks,
+              std::vector<double>& jac, std::vector<double*>& jptr, TermJacobian* out) {
+  const auto& sizes = t.cost->parameter_block_sizes();
+  const int m = t.cost->num_residuals();
+  int cols = 0;
+  for (int sz : sizes) cols += sz;
+  jac.assign(static_cast<std::size_t>(m) * cols, 0.0);
+  jptr.resize(sizes.size());
+  for (std::size_t k = 0, off = 0; k < sizes.size(); off += static_cast<std::size_t>(m) * sizes[k], ++k)
+    jptr[k] = jac.data() + off;
+  Eigen::VectorXd& r = out->r;
+  r.resize(m);
+  std::vector<const double*> params(t.blocks.begin(), t.blocks.end());
+  t.cost->Evaluate(params.data(), r.data(), jptr.data());
+  Eigen::MatrixXd& J = out->J;
+  J.resize(m, cols);
+  out->idx.assign(cols, -1);
+  out->local_block = nullptr;
+  out->local_col = -1;
+  for (std::size_t k = 0, col = 0; k < sizes.size(); col += sizes[k], ++k) {
+    J.middleCols(col, sizes[k]) = Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(jptr[k], m, sizes[k]);
+    auto f = index.find(t.blocks[k]);
+    if (f != index.end()) {
+      for (int i = 0; i < sizes[k]; ++i) out->idx[col + i] = f->second + i;
+    } else if (sizes[k] == 1 && !clocks.is_constant(t.blocks[k])) {
+      out->local_block = t.blocks[k];
+      out->local_col = static_cast<int>(col);
+    }
+  }
+}
+
+}  // namespace
+
+// With Lambda, U the eigen-system of the Jacobi-scaled S = D^-1/2 H D^-1/2:
+//   A = Lambda^1/2 U^T D^1/2,   c = Lambda^-1/2 U^T D^-1/2 g   (eigenvalues above eps only).
+void sqrt_information(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, double eps,
+                      Eigen::MatrixXd* A, Eigen::VectorXd* c) {
+  const int n = static_cast<int>(H.rows());
+  Eigen::VectorXd d(n), di(n);
+  const double dmax = n ? H.diagonal().cwiseAbs().maxCoeff() : 0.0;
+  for (int i = 0; i < n; ++i) {
+    const bool ok = H(i, i) > 1e-14 * dmax && H(i, i) > 0.0;
+    d[i] = ok ? std::sqrt(H(i, i)) : 0.0;
+    di[i] = ok ? 1.0 / d[i] : 0.0;
+  }
+  const Eigen::MatrixXd S = di.asDiagonal() * H * di.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S);
+  int m = 0;
+  for (int i = 0; i < n; ++i) m += es.eigenvalues()[i] > eps ? 1 : 0;
+  A->resize(m, n);
+  c->resize(m);
+  for (int i = 0, r = 0; i < n; ++i) {
+    const double l = es.eigenvalues()[i];
+    if (l <= eps) continue;
+    const Eigen::VectorXd u = es.eigenvectors().col(i);
+    A->row(r) = std::sqrt(l) * (u.cwiseProduct(d)).transpose();
+    (*c)[r] = u.dot(di.cwiseProduct(g)) / std::sqrt(l);
+    ++r;
+  }
+}
+
+// Each inverse depth appears in the terms of one patch only, so H_ll is diagonal and
+//   H -= h_l h_l^T / H_ll,   g -= h_l g_l / H_ll.
+void linearise(const std::vector<const Term*>& terms,
+               const std::unordered_map<const double*, int>& index, int n, const ClockSet& clocks,
+               const ceres::LossFunction* loss, Eigen::MatrixXd* Hout, Eigen::VectorXd* gout) {
+  Eigen::MatrixXd& Hs = *Hout;
+  Eigen::VectorXd& g = *gout;
+  Hs.setZero(n, n);
+  g.setZero(n);
+  std::unordered_map<const double*, Local> locals;
+  std::vector<double> jac;
+  std::vector<double*> jptr;
+  TermJacobian tj;
+  for (const Term* t : terms) {
+    evaluate(*t, index, clocks, jac, jptr, &tj);
+    Eigen::MatrixXd& J = tj.J;
+    Eigen::VectorXd& r = tj.r;
+    const std::vector<int>& idx = tj.idx;
+    const int cols = static_cast<int>(idx.size());
+    if (t->robust) {
+      // IRLS weight sqrt(rho'(s)) on residual and Jacobian (rho'' dropped, as in VINS/OKVIS).
+      double rho[3];
+      loss->Evaluate(r.squaredNorm(), rho);
+      const double w = std::sqrt(std::max(rho[1], 0.0));
+      r *= w;
+      J *= w;
+    }
+    const Eigen::MatrixXd JtJ = J.transpose() * J;
+    const Eigen::VectorXd Jtr = J.transpose() * r;
+    for (int a = 0; a < cols; ++a) {
+      if (idx[a] < 0) continue;
+      g[idx[a]] += Jtr[a];
+      for (int c = 0; c < cols; ++c)
+        if (idx[c] >= 0) Hs(idx[a], idx[c]) += JtJ(a, c);
+    }
+    if (!tj.local_block) continue;
+    Local& L = locals[tj.local_block];
+    const int lc = tj.local_col;
+    L.hll += JtJ(lc, lc);
+    L.gl += Jtr[lc];
+    for (int a = 0; a < cols; ++a) {
+      if (idx[a] < 0) continue;
+      auto it = std::find(L.idx.begin(), L.idx.end(), idx[a]);
+      if (it == L.idx.end()) {
+        L.idx.push_back(idx[a]);
+        L.h.push_back(JtJ(a, lc));
+      } else {
+        L.h[it - L.idx.begin()] += JtJ(a, lc);
+      }
+    }
+  }
+  for (const auto& [p, L] : locals) {
+    if (!(L.hll > 0.0)) continue;  // unobserved depth (v = 0): it couples to nothing either
+    for (std::size_t a = 0; a < L.idx.size(); ++a) {
+      g[L.idx[a]] -= L.h[a] * (L.gl / L.hll);
+      for (std::size_t c = 0; c < L.idx.size(); ++c) Hs(L.idx[a], L.idx[c]) -= L.h[a] * L.h[c] / L.hll;
+    }
+  }
+}
+
+void marginalise_knot(const std::vector<Term>& terms, TimeNs s, double* v, double* w,
+                      const ClockSet& clocks, const ceres::LossFunction* loss, double eps,
+                      Prior* prior) {
+  // The terms of segment s are the only ones touching knot s besides the old prior (the
+  // smoothness of segment s included).
+  std::vector<const Term*> sel;
+  for (const auto& t : terms) {
+    if (t.segment == s && (t.dead == nullptr || !*t.dead)) sel.push_back(&t);
+  }
+  Term prior_term;
+  if (!prior->empty()) {
+    prior_term.cost.reset(make_linear_cost(prior->A, prior->c, prior->sizes));
+    prior_term.blocks = prior->blocks;
+    sel.push_back(&prior_term);
+  }
+  // Layout: the dropped knot first, then every other block in order of appearance.
+  std::unordered_map<const double*, int> index;
+  std::vector<double*> kept;
+  std::vector<int> kept_size;
+  int n = 0;
+  index[v] = 0;
+  index[w] = 3;
+  n = kKnotDim;
+  for (const Term* t : sel) {
+    const auto& sizes = t->cost->parameter_block_sizes();
+    for (std::size_t k = 0; k < t->blocks.size(); ++k) {
+      double* p = t->blocks[k];
+      if (index.count(p) || clocks.is_constant(p)) continue;
+      if (sizes[k] == 1 && !clocks.is_clock(p)) continue;  // inverse depth: eliminated in linearise()
+      index[p] = n;
+      kept.push_back(p);
+      kept_size.push_back(sizes[k]);
+      n += sizes[k];
+    }
+  }
+  Eigen::MatrixXd Hm;
+  Eigen::VectorXd gm;
+  linearise(sel, index, n, clocks, loss, &Hm, &gm);
+  std::vector<int> drop(kKnotDim);
+  for (int i = 0; i < kKnotDim; ++i) drop[i] = i;
+  // marginalize() works on 1/2 x^T H x - b^T x, i.e. b = -g.
+  const Marginal mg = marginalize(Hm, -gm, drop, eps);
+  Eigen::VectorXd x0(n - kKnotDim);
+  for (std::size_t k = 0, o = 0; k < kept.size(); o += kept_size[k], ++k)
+    for (int i = 0; i < kept_size[k]; ++i) x0[o + i] = kept[k][i];
+  Eigen::MatrixXd A;
+  Eigen::VectorXd c;
+  sqrt_information(mg.H, -mg.b, eps, &A, &c);
+  // r = A (x - x0) + c  =  A x + (c - A x0)
+  prior->blocks = kept;
+  prior->sizes = kept_size;
+  prior->A = A;
+  prior->c = c - A * x0;
+  for (const Term* t : sel)
+    if (t->dead) *t->dead = true;
+}
+
+}  // namespace twist::est::detail

@@ -1,0 +1,84 @@
+// The window solver: what solves the active knots, and what integrates the leaving one out.
+//
+// Window cost over the active knots x (and, nonlinear, the offsets delta and depths rho):
+//   E(x) = 1/2 sum_i |r_i(x)|^2                              measurements (whitened)
+//        + 1/2 sum_s c (x_s..s+3)^T (G_2 (x) I_3) (x_s..s+3)    smoothness per segment
+//        + 1/2 |A x + c_p|^2                                 marginalisation prior
+// with the white-noise-jerk weight  c = 1 / (q^2 dt^3)  and the Gram matrix of the second
+// derivative of the basis  G_2 = int_0^1 B''(u) B''(u)^T du.
+//
+// Two solvers sit behind one interface:
+//   LinearWindowSolver  E is quadratic: keep H = sum J^T J, b = -sum J^T r(0), solve H x = b,
+//                       and marginalise by the Schur complement of H (exact).
+//   CeresWindowSolver   E is nonlinear: keep the measurements, solve with Levenberg-Marquardt,
+//                       and marginalise into a linear prior at the solution.
+// Either leaves the factor of the window's information, whose inverse is the covariance.
+#pragma once
+
+#include <Eigen/Core>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "smoother_admission.h"
+#include "smoother_knots.h"
+#include "twist/est/information.h"
+
+namespace twist::est::detail {
+
+// Factor of the window's information, split into the v and w knots when nothing couples them
+// (no lever arm, no clock offset): two half-size systems are 4x cheaper and let an unobserved
+// w_B leave v_B untouched.
+struct WindowFactor {
+  std::vector<std::vector<int>> groups;
+  std::vector<PsdFactor> factors;
+  int n = 0;
+  std::map<int, int> clock_index;  // clock id -> its row, for the offsets estimated
+
+  void compute(const Eigen::MatrixXd& H, int knot_params, double eps);
+  Eigen::MatrixXd solve_columns(const Eigen::MatrixXd& B) const;
+  bool determined(const Eigen::VectorXd& j) const;
+  // Standard deviation of an estimated offset; NaN when it is not in the factor or unobserved.
+  double offset_sigma_ns(int clock_id) const;
+};
+
+// What the solvers share with the smoother (owned by it; the references outlive the solver).
+struct WindowState {
+  const SmootherOptions& opt;
+  SmootherStats& stats;
+  ClockSet& clocks;
+  Knots& knots;
+};
+
+// Smoothness information weight c = 1 / (q^2 dt^3) of one spline (0: no prior).
+double smoothness_weight(const SmootherOptions& opt, double dt_s, bool angular);
+
+struct SolveMode {
+  bool flush = false;         // end of data: nothing may be held back
+  bool have_factor = false;   // `factor` holds the previous solve
+};
+
+class WindowSolver {
+ public:
+  virtual ~WindowSolver() = default;
+  // Knot last() was just appended.
+  virtual void knot_added() {}
+  // An admitted measurement; its time falls in segment `seg` at the current offsets.
+  virtual void add(Item&& item, TimeNs seg) = 0;
+  // Solves the window into the knots and factors its information into `factor`. False when
+  // there is nothing to solve (then nothing changed).
+  virtual bool solve(const SolveMode& mode, WindowFactor* factor) = 0;
+  // Integrates knot first_active out of the window (the caller then advances first_active).
+  virtual void marginalise_front() = 0;
+  // After the marginalisations of one update.
+  virtual void end_update() {}
+  // Forgets everything but the clock estimates (restart after a gap).
+  virtual void reset() = 0;
+  // First segment left out of the last solve (its data wait for the next one), or none.
+  virtual TimeNs held_segment() const { return std::numeric_limits<TimeNs>::max(); }
+};
+
+std::unique_ptr<WindowSolver> make_linear_solver(WindowState state);
+std::unique_ptr<WindowSolver> make_ceres_solver(WindowState state);
+
+}  // namespace twist::est::detail
