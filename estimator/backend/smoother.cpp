@@ -24,6 +24,7 @@
 #include <deque>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "smoother_admission.h"
 #include "smoother_knots.h"
@@ -81,7 +82,7 @@ struct FixedLagSmoother::Impl {
     }
     TimeNs seg = 0;
     if (Admission a = admit(m.t, clock_of(m), &seg); !a) return a;
-    Item item = make_item(m, L);
+    Item item = make_item(m, std::move(L));
     accepted_count(stats, item.kind) += count;
     solver->add(std::move(item), seg);
     return {};
@@ -264,7 +265,7 @@ void FixedLagSmoother::set_camera_time_offset(TimeNs offset_ns) {
   impl_->clocks.clock(kCameraClock).offset_s = ns_to_s(offset_ns);
 }
 void FixedLagSmoother::set_radar_time_offset(int radar, TimeNs offset_ns) {
-  if (radar < 0 || radar > 1000) throw std::invalid_argument("set_radar_time_offset: radar index out of range");
+  if (!radar_index_ok(radar)) throw std::invalid_argument("set_radar_time_offset: radar index out of range");
   if (impl_->started) throw std::logic_error("set_radar_time_offset: call it before the first add()");
   impl_->clocks.clock(radar_clock(radar)).offset_s = ns_to_s(offset_ns);
 }

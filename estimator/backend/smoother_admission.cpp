@@ -1,6 +1,7 @@
 #include "smoother_admission.h"
 
 #include <cmath>
+#include <utility>
 
 #include "smoother_knots.h"
 #include "twist/est/smoother_costs.h"
@@ -8,8 +9,6 @@
 namespace twist::est::detail {
 namespace {
 
-// Same bound as set_radar_time_offset: a radar index names a clock, and clocks live in a map.
-bool radar_index_ok(int radar) { return radar >= 0 && radar <= 1000; }
 std::string radar_index_problem(int radar) {
   return "radar index " + std::to_string(radar) + " out of range";
 }
@@ -132,24 +131,24 @@ int clock_of(const AngularVelocityMeasurement&) { return kCameraClock; }
 int clock_of(const DopplerScanMeasurement& m) { return radar_clock(m.radar); }
 int clock_of(const NormalFlowPatchMeasurement&) { return kCameraClock; }
 
-Item make_item(const RadarVelocityMeasurement& m, const Whitening& L) {
+Item make_item(const RadarVelocityMeasurement& m, Whitening&& L) {
   Item it = item_of(Kind::kRadar, m.t, clock_of(m));
   it.radar = m;
-  it.L = L;
+  it.L = std::move(L);
   return it;
 }
-Item make_item(const AngularVelocityMeasurement& m, const Whitening& L) {
+Item make_item(const AngularVelocityMeasurement& m, Whitening&& L) {
   Item it = item_of(Kind::kAngular, m.t, clock_of(m));
   it.angular = m;
-  it.L = L;
+  it.L = std::move(L);
   return it;
 }
-Item make_item(const DopplerScanMeasurement& m, const Whitening&) {
+Item make_item(const DopplerScanMeasurement& m, Whitening&&) {
   Item it = item_of(Kind::kDoppler, m.t, clock_of(m));
   it.doppler = m;
   return it;
 }
-Item make_item(const NormalFlowPatchMeasurement& m, const Whitening&) {
+Item make_item(const NormalFlowPatchMeasurement& m, Whitening&&) {
   Item it = item_of(Kind::kFlow, m.t, clock_of(m));
   it.flow = m;
   return it;

@@ -48,10 +48,10 @@ int clock_of(const DopplerScanMeasurement& m);
 int clock_of(const NormalFlowPatchMeasurement& m);
 
 // A checked measurement as the solvers take it.
-Item make_item(const RadarVelocityMeasurement& m, const Whitening& L);
-Item make_item(const AngularVelocityMeasurement& m, const Whitening& L);
-Item make_item(const DopplerScanMeasurement& m, const Whitening& L);
-Item make_item(const NormalFlowPatchMeasurement& m, const Whitening& L);
+Item make_item(const RadarVelocityMeasurement& m, Whitening&& L);
+Item make_item(const AngularVelocityMeasurement& m, Whitening&& L);
+Item make_item(const DopplerScanMeasurement& m, Whitening&& L);
+Item make_item(const NormalFlowPatchMeasurement& m, Whitening&& L);
 
 // The per-kind counter of accepted measurements in `stats`.
 long& accepted_count(SmootherStats& stats, Kind kind);

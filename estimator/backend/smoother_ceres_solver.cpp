@@ -63,9 +63,9 @@ class CeresWindowSolver final : public WindowSolver {
                      s_.opt.observability_eps, &prior_);
   }
   void end_update() override {
+    terms_.clear();  // they point into the items erased next
     items_.erase(std::remove_if(items_.begin(), items_.end(), [](const Item& it) { return it.dead; }),
                  items_.end());
-    terms_.clear();
   }
   void reset() override {
     items_.clear();

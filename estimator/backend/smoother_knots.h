@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <deque>
 #include <map>
 
@@ -33,9 +34,12 @@ using Vec4 = Eigen::Matrix<double, kOrder, 1>;
 TimeNs floor_div(TimeNs a, TimeNs b);
 TimeNs ceil_div(TimeNs a, TimeNs b);
 
-// Clock ids: the camera's, then one per radar.
+// Clock ids: the camera's, then one per radar. A radar index beyond kMaxRadar is a corrupt
+// input rather than a radar (each index makes a clock).
 constexpr int kCameraClock = 0;
+constexpr int kMaxRadar = 1000;
 inline int radar_clock(int radar) { return 1 + radar; }
+inline bool radar_index_ok(int radar) { return radar >= 0 && radar <= kMaxRadar; }
 
 struct Clock {
   double offset_s = 0.0;  // current estimate (a Ceres parameter block in the nonlinear case)
