@@ -62,7 +62,8 @@ struct SolveMode {
 class WindowSolver {
  public:
   virtual ~WindowSolver() = default;
-  // Knot last() was just appended.
+  // Knot last() was just appended (the linear solver grows H and adds the smoothness of the
+  // segment that knot completes).
   virtual void knot_added() {}
   // An admitted measurement; its time falls in segment `seg` at the current offsets.
   virtual void add(Item&& item, TimeNs seg) = 0;
