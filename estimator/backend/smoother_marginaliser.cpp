@@ -99,7 +99,11 @@ void linearise(const std::vector<const Term*>& terms,
   Eigen::VectorXd& g = *gout;
   Hs.setZero(n, n);
   g.setZero(n);
-  std::unordered_map<const double*, Local> locals;
+  // In order of first appearance, not of address: the Schur terms below are summed in this
+  // order, and an address order made the bytes of a tightly coupled estimate depend on the heap
+  // layout (ASLR, the length of the output path).
+  std::vector<Local> locals;
+  std::unordered_map<const double*, std::size_t> local_slot;
   std::vector<double> jac;
   std::vector<double*> jptr;
   TermJacobian tj;
@@ -126,7 +130,9 @@ void linearise(const std::vector<const Term*>& terms,
         if (idx[c] >= 0) Hs(idx[a], idx[c]) += JtJ(a, c);
     }
     if (!tj.local_block) continue;
-    Local& L = locals[tj.local_block];
+    const auto slot = local_slot.emplace(tj.local_block, locals.size());
+    if (slot.second) locals.emplace_back();
+    Local& L = locals[slot.first->second];
     const int lc = tj.local_col;
     L.hll += JtJ(lc, lc);
     L.gl += Jtr[lc];
@@ -141,7 +147,7 @@ void linearise(const std::vector<const Term*>& terms,
       }
     }
   }
-  for (const auto& [p, L] : locals) {
+  for (const Local& L : locals) {
     if (!(L.hll > 0.0)) continue;  // unobserved depth (v = 0): it couples to nothing either
     for (std::size_t a = 0; a < L.idx.size(); ++a) {
       g[L.idx[a]] -= L.h[a] * (L.gl / L.hll);
