@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cstring>
 #include <functional>
 #include <random>
 #include <sstream>
@@ -604,6 +605,48 @@ TEST(Smoother, TightlyCoupledDopplerWithMovingObjects) {
             << e.mean_v << " m/s\n";
   EXPECT_LT(e.mean_v, 0.05);
   EXPECT_GT(lsq_err, 4.0 * e.mean_v);
+}
+
+// The same input gives the same bytes whatever the heap looks like: a run between allocations
+// of other sizes (which moves every block the smoother allocates) must equal a plain run to the
+// last bit. Summing in address order once made tightly coupled estimates depend on ASLR.
+std::vector<TwistEstimate> tight_noisy_run(bool perturb_heap) {
+  SmootherOptions o;
+  o.tightly_coupled = true;
+  o.loss = SmootherLoss::kCauchy;
+  o.window_knots = 8;
+  const Truth truth = sine_truth();
+  const Pose T_B_C{Quat(Eigen::AngleAxisd(-0.5, Vec3(1, 1, 0).normalized())), Vec3(0.1, 0.05, 0.0)};
+  std::mt19937 rng(5);
+  std::vector<std::vector<char>> ballast;
+  FixedLagSmoother s(o);
+  std::vector<TwistEstimate> out;
+  for (TimeNs t = 0; t <= 600 * kMs; t += 5 * kMs) {
+    if (perturb_heap) ballast.emplace_back(static_cast<std::size_t>(24 + 40 * (t / kMs % 7)));
+    if (t % (50 * kMs) == 0) {
+      EXPECT_TRUE(s.add(doppler_scan(truth, t, Pose{}, 40, 0.05, 0.05, rng, 0.1)).accepted);
+    }
+    EXPECT_TRUE(s.add(flow_patch(truth, t + kMs, T_B_C, 6, 0.01, 0.01, rng)).accepted);
+    EXPECT_TRUE(s.add(flow_patch(truth, t + 3 * kMs, T_B_C, 6, 0.01, 0.01, rng)).accepted);
+    if (s.update_due()) s.update();
+    for (auto& e : s.take_output()) out.push_back(e);
+  }
+  s.flush();
+  for (auto& e : s.take_output()) out.push_back(e);
+  return out;
+}
+
+TEST(Smoother, TightlyCoupledBytesDoNotDependOnTheHeap) {
+  const auto a = tight_noisy_run(false);
+  const auto b = tight_noisy_run(true);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 100u);
+  int differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    differ += std::memcmp(a[i].v.data(), b[i].v.data(), sizeof(double) * 3) != 0 ||
+              std::memcmp(a[i].w.data(), b[i].w.data(), sizeof(double) * 3) != 0;
+  }
+  EXPECT_EQ(differ, 0) << "of " << a.size() << " samples";
 }
 
 // ------------------------------------------------------------------ streaming, bad input
