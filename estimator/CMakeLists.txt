@@ -6,14 +6,19 @@ target_link_libraries(twist_core_headers INTERFACE Eigen3::Eigen)
 
 # core: vocabulary types, geometry, camera models
 twist_module(NAME twist_core     DIR ${CMAKE_CURRENT_SOURCE_DIR}/core     DEPS twist_core_headers)
+# options: the one YAML options toolkit of every part (io/options.cpp; no HDF5)
+add_library(twist_options STATIC ${CMAKE_CURRENT_SOURCE_DIR}/io/options.cpp)
+target_link_libraries(twist_options PUBLIC twist_core_headers yaml-cpp)
+twist_warnings(twist_options)
 # io: sequence and estimate files (DESIGN section 4)
-twist_module(NAME twist_io       DIR ${CMAKE_CURRENT_SOURCE_DIR}/io       DEPS twist_core yaml-cpp HDF5::HDF5)
+twist_module(NAME twist_io       DIR ${CMAKE_CURRENT_SOURCE_DIR}/io       DEPS twist_core twist_options yaml-cpp HDF5::HDF5
+             EXCLUDE options.cpp)
 # radar front-end: ego-velocity from Doppler scans (DESIGN 2.1)
-twist_module(NAME twist_radar    DIR ${CMAKE_CURRENT_SOURCE_DIR}/radar    DEPS twist_core yaml-cpp)
+twist_module(NAME twist_radar    DIR ${CMAKE_CURRENT_SOURCE_DIR}/radar    DEPS twist_core twist_options)
 # event front-end: SAE, normal flow, angular velocity (DESIGN 2.2)
-twist_module(NAME twist_events   DIR ${CMAKE_CURRENT_SOURCE_DIR}/events   DEPS twist_core yaml-cpp)
+twist_module(NAME twist_events   DIR ${CMAKE_CURRENT_SOURCE_DIR}/events   DEPS twist_core twist_options)
 # back-end: B-splines and the fixed-lag smoother (DESIGN 2.3)
-twist_module(NAME twist_backend  DIR ${CMAKE_CURRENT_SOURCE_DIR}/backend  DEPS twist_core Ceres::ceres yaml-cpp)
+twist_module(NAME twist_backend  DIR ${CMAKE_CURRENT_SOURCE_DIR}/backend  DEPS twist_core Ceres::ceres twist_options)
 # pipeline: front-ends and smoother over a sequence
 twist_module(NAME twist_pipeline DIR ${CMAKE_CURRENT_SOURCE_DIR}/pipeline
              DEPS twist_io twist_radar twist_events twist_backend yaml-cpp)
