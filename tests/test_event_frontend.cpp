@@ -238,7 +238,7 @@ TEST(EventFrontEnd, ConsistencyScaleBringsTheNeesToItsDegreesOfFreedom) {
   const auto& events = rotation_events();
   EventFrontEndOptions off_o, on_o;
   off_o.consistency_scale = false;
-  on_o.consistency_time_constant_s = 0.05;  // the fixture is short: 40 ms to settle
+  on_o.consistency_time_constant_ns = 50'000'000;  // the fixture is short: 40 ms to settle
   EventFrontEnd off(calib, off_o), on(calib, on_o);
   off.add_events(events);
   on.add_events(events);

@@ -86,7 +86,7 @@ TEST(EventFrontEndEcd, AnswerDoesNotSwingWithNeighbourhoodWindowOrRate) {
     for (double window : {0.01, 0.03, 0.05}) {
       Case c{radius == 1 ? "3x3" : "5x5", EventFrontEndOptions()};
       c.o.plane.radius = radius;
-      c.o.sae.window_s = window;
+      c.o.sae.window_ns = s_to_ns(window);
       cases.push_back(c);
     }
   }
@@ -102,7 +102,7 @@ TEST(EventFrontEndEcd, AnswerDoesNotSwingWithNeighbourhoodWindowOrRate) {
     std::size_t n = 0;
     const Vec3 m = mean_estimate(s, c.o, &n);
     const double err = (m - s.reference).norm();
-    std::cout << c.name << " radius " << c.o.plane.radius << " window " << c.o.sae.window_s
+    std::cout << c.name << " radius " << c.o.plane.radius << " window " << c.o.sae.window_ns
               << " rate " << c.o.output_rate_hz << ": " << m.transpose() << " (" << n
               << " estimates), error " << err << "\n";
     EXPECT_LT(err, 0.25) << c.name;
@@ -117,10 +117,10 @@ TEST(EventFrontEndEcd, NaiveFitIsVisiblyWorse) {
   if (dir.empty()) GTEST_SKIP() << "../shared/data/ecd-dynamic-rotation is absent (real data slice)";
   const Slice s = load(dir);
   EventFrontEndOptions naive;
-  naive.fit_delay_s = 0;
+  naive.fit_delay_ns = 0;
   naive.fit_delay_px = 0;
   naive.refractory_px = 0;
-  naive.sae.refractory_s = 0;
+  naive.sae.refractory_ns = 0;
   naive.plane.method = PlaneFitOptions::Method::kTrim;
   naive.plane.min_support = 4;
   naive.solver.loss = AngularSolveOptions::Loss::kNone;

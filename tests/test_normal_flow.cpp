@@ -27,8 +27,8 @@ Event ev(TimeNs t, int x, int y, int p) {
 
 SaeOptions no_refractory() {
   SaeOptions o;
-  o.refractory_s = 0.0;
-  o.window_s = 1.0;
+  o.refractory_ns = 0;
+  o.window_ns = 1'000'000'000;
   return o;
 }
 
@@ -109,8 +109,8 @@ TEST(NormalFlow, MovingEdgeRenderedIntoEventsGivesItsNormalSpeed) {
   ASSERT_GT(events.size(), static_cast<std::size_t>(4 * W * H));  // bursts, not single events
 
   SaeOptions so;
-  so.window_s = 1.0;
-  so.refractory_s = 12.0 / v;  // longer than a burst (the edge's log profile spans < 12 px)
+  so.window_ns = 1'000'000'000;
+  so.refractory_ns = s_to_ns(12.0 / v);  // longer than a burst (the edge's log profile spans < 12 px)
   Sae sae(W, H, so);
   PlaneFitOptions po;
   const TimeNs delay = s_to_ns(2.0 / v);
@@ -149,9 +149,9 @@ TEST(NormalFlow, TimestampNoiseMatchesTheReportedCovariance) {
   const Vec2 g(1.5e-3, 0.8e-3);
   PlaneFitOptions o;
   o.radius = 2;
-  o.prior_sigma_s = sigma;
+  o.prior_sigma_ns = s_to_ns(sigma);
   o.prior_dof = 1e6;
-  o.threshold_s = 8 * sigma;  // no inlier is lost to the threshold
+  o.threshold_ns = s_to_ns(8 * sigma);  // no inlier is lost to the threshold
   o.threshold_px = 0.0;
   const int N = 3000;
   double nees = 0, worst = 0;
@@ -223,7 +223,7 @@ TEST(NormalFlow, StaleAndOutlyingNeighboursAreRejected) {
 TEST(NormalFlow, OutOfWindowNeighboursAreNotUsed) {
   // The same plane, with the left column much older than the window: it is not offered.
   SaeOptions so = no_refractory();
-  so.window_s = 0.005;
+  so.window_ns = 5'000'000;
   Sae s(10, 10, so);
   std::vector<Event> e;
   for (int y = 0; y < 10; ++y) e.push_back(ev(1000000, 4, y, 1));  // 1 ms: stale at 10 ms
@@ -274,7 +274,7 @@ TEST(NormalFlow, BadNeighbourhoodsAreRefusedWithTheReason) {
   Sae w(10, 10, no_refractory());
   {
     SaeOptions so = no_refractory();
-    so.window_s = 100.0;
+    so.window_ns = 100'000'000'000;
     w = Sae(10, 10, so);
   }
   fill_plane(w, 0, 1000000000, 0, 1);

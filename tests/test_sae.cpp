@@ -26,7 +26,7 @@ Event ev(TimeNs t, int x, int y, int p) {
 
 TEST(Sae, KeepsLatestStampPerPixelAndPolarity) {
   SaeOptions o;
-  o.refractory_s = 0.0;
+  o.refractory_ns = 0;
   Sae s(8, 6, o);
   EXPECT_EQ(s.at(3, 2, 1), Sae::kEmpty);
   EXPECT_TRUE(s.add(ev(1000, 3, 2, 1)));
@@ -44,7 +44,7 @@ TEST(Sae, KeepsLatestStampPerPixelAndPolarity) {
 
 TEST(Sae, FreshnessFollowsTheWindow) {
   SaeOptions o;
-  o.window_s = 0.01;
+  o.window_ns = 10'000'000;
   Sae s(4, 4, o);
   EXPECT_EQ(s.window_ns(), 10000000);
   EXPECT_TRUE(s.fresh(0, 10000000));
@@ -54,7 +54,7 @@ TEST(Sae, FreshnessFollowsTheWindow) {
 
 TEST(Sae, RefractoryKeepsTheOnsetOfAnEdge) {
   SaeOptions o;
-  o.refractory_s = 0.002;
+  o.refractory_ns = 2'000'000;
   Sae s(4, 4, o);
   EXPECT_TRUE(s.add(ev(1000000, 1, 1, 1)));
   EXPECT_FALSE(s.add(ev(2000000, 1, 1, 1)));  // 1 ms later: same edge, dropped
@@ -71,9 +71,9 @@ TEST(Sae, AdaptiveWindowHoldsTheRequestedEventsPerPixel) {
   SaeOptions o;
   o.adaptive = true;
   o.events_per_pixel = 0.5;
-  o.min_window_s = 1e-4;
-  o.max_window_s = 1.0;
-  o.refractory_s = 0.0;
+  o.min_window_ns = 100'000;
+  o.max_window_ns = 1'000'000'000;
+  o.refractory_ns = 0;
   const int W = 100, H = 50;
   Sae s(W, H, o);
   const double rate = 1e6;  // events/s: one every microsecond
@@ -81,7 +81,7 @@ TEST(Sae, AdaptiveWindowHoldsTheRequestedEventsPerPixel) {
   EXPECT_NEAR(s.rate(), rate, 1e-3 * rate);
   EXPECT_NEAR(ns_to_s(s.window_ns()), 0.5 * W * H / rate, 1e-3 * 0.5 * W * H / rate);
   // A burst 10 times faster shrinks it by 10, down to the clamp.
-  o.min_window_s = 0.002;
+  o.min_window_ns = 2'000'000;
   Sae c(W, H, o);
   for (int i = 0; i < 200000; ++i) c.add(ev(100 * static_cast<TimeNs>(i), i % W, (i / W) % H, 1));
   EXPECT_EQ(c.window_ns(), 2000000);
@@ -101,31 +101,31 @@ TEST(Sae, BadSizesAndOptionsAreRefused) {
   EXPECT_THROW(Sae(0, 10), InputError);
   EXPECT_THROW(Sae(10, -1), InputError);
   SaeOptions o;
-  o.window_s = -1;
+  o.window_ns = -1;
   EXPECT_THROW(Sae(10, 10, o), InputError);
   o = SaeOptions();
-  o.min_window_s = 0.1;
-  o.max_window_s = 0.01;
+  o.min_window_ns = 100'000'000;
+  o.max_window_ns = 10'000'000;
   EXPECT_THROW(o.validate(), InputError);
   try {
-    SaeOptions::from_yaml(YAML::Load("{window_s: 0.01, windw_s: 3}"));
+    SaeOptions::from_yaml(YAML::Load("{window_ns: 10ms, windw_ns: 3}"));
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("windw_s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("events.sae.windw_ns"), std::string::npos) << e.what();
   }
   try {
-    SaeOptions::from_yaml(YAML::Load("{window_s: fast}"));
+    SaeOptions::from_yaml(YAML::Load("{window_ns: fast}"));
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("window_s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("events.sae.window_ns"), std::string::npos) << e.what();
   }
 }
 
 TEST(Sae, OptionsRoundTripThroughYaml) {
   SaeOptions o;
-  o.window_s = 0.02;
+  o.window_ns = 20'000'000;
   o.adaptive = true;
-  o.refractory_s = 0.003;
+  o.refractory_ns = 3'000'000;
   std::ostringstream a;
   o.print(a);
   const SaeOptions back = SaeOptions::from_yaml(YAML::Load(a.str()));
@@ -133,5 +133,5 @@ TEST(Sae, OptionsRoundTripThroughYaml) {
   back.print(b);
   EXPECT_EQ(a.str(), b.str());
   EXPECT_TRUE(back.adaptive);
-  EXPECT_DOUBLE_EQ(back.refractory_s, 0.003);
+  EXPECT_EQ(back.refractory_ns, 3'000'000);
 }

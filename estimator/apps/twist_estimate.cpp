@@ -9,10 +9,12 @@
 int main(int argc, char** argv) {
   CLI::App app{"twist-estimate: radar + event-camera twist estimation"};
   std::string seq, out, config;
-  bool quiet = false, no_smoother = false;
-  app.add_option("--seq", seq, "sequence folder")->required();
-  app.add_option("--out", out, "estimate folder to write")->required();
+  bool quiet = false, no_smoother = false, print_config = false;
+  app.add_option("--seq", seq, "sequence folder");
+  app.add_option("--out", out, "estimate folder to write");
   app.add_option("--config", config, "YAML options (sections pipeline, radar, events, smoother)");
+  app.add_flag("--print-config", print_config,
+               "print the full configuration (defaults with --config read over them), with comments, and exit");
   app.add_flag("--front-only", no_smoother, "run the front-ends only (no twist.csv)");
   app.add_flag("-q,--quiet", quiet, "print only errors");
   CLI11_PARSE(app, argc, argv);
@@ -20,6 +22,14 @@ int main(int argc, char** argv) {
     twist::est::EstimatorOptions opt;
     if (!config.empty()) opt = twist::est::EstimatorOptions::from_yaml_file(config);
     if (no_smoother) opt.run_smoother = false;
+    if (print_config) {
+      opt.print(std::cout);
+      return 0;
+    }
+    if (seq.empty() || out.empty()) {
+      std::cerr << "twist-estimate: --seq and --out are required (or --print-config)\n";
+      return 2;
+    }
     if (!quiet) {
       std::cout << "twist-estimate: " << seq << " -> " << out << "\n--- configuration ---\n";
       opt.print(std::cout);

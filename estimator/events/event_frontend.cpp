@@ -33,7 +33,7 @@ EventFrontEnd::EventFrontEnd(const CameraCalibration& camera, const EventFrontEn
       offset_ns_(camera.time_offset_ns),
       period_ns_(std::max<TimeNs>(1, s_to_ns(1.0 / options.output_rate_hz))),
       patches_x_((camera.width + options.patch_size_px - 1) / options.patch_size_px),
-      delay_ns_(s_to_ns(options.fit_delay_s)) {}
+      delay_ns_(options.fit_delay_ns) {}
 
 void EventFrontEnd::set_linear_velocity(TimeNs t, const Vec3& v_B) {
   if (!v_B.allFinite()) throw InputError("linear velocity", std::to_string(t), "not finite");
@@ -43,7 +43,7 @@ void EventFrontEnd::set_linear_velocity(TimeNs t, const Vec3& v_B) {
 // v_C = R_BC^T (v_B + w_B x t_BC) from the latest v_B if it is recent enough (w_B the latest
 // estimate, zero before the first), else v_C = 0: rotation only.
 Vec3 EventFrontEnd::camera_velocity(TimeNs t_body) const {
-  if (!v_B_ || std::abs(ns_to_s(t_body - v_B_->first)) > opt_.velocity_timeout_s) return Vec3::Zero();
+  if (!v_B_ || std::abs(ns_to_s(t_body - v_B_->first)) > opt_.velocity_timeout_ns / 1e9) return Vec3::Zero();
   const Vec3 w = w_B_ ? *w_B_ : Vec3::Zero();
   return R_BC_.transpose() * (v_B_->second + w.cross(t_BC_));
 }
@@ -99,7 +99,7 @@ void EventFrontEnd::add_events(const Event* ev, std::size_t n) {
       pending_.push_back(e);
     }
     fit_pending(e.t, false);
-    // The oldest unsolved slice becomes ready fit_delay_s after its end: look only then.
+    // The oldest unsolved slice becomes ready fit_delay_ns after its end: look only then.
     if (e.t >= next_ready_) solve_ready(e.t, false);
   }
 }
@@ -128,7 +128,7 @@ void EventFrontEnd::fit_pending(TimeNs now, bool all) {
   }
 }
 
-// A slice is ready once every event chosen in it has been fitted: fit_delay_s after its end.
+// A slice is ready once every event chosen in it has been fitted: fit_delay_ns after its end.
 void EventFrontEnd::solve_ready(TimeNs now, bool all) {
   std::size_t first_unsolved = 0;
   for (std::size_t i = 0; i < slices_.size(); ++i) {
@@ -166,9 +166,9 @@ void EventFrontEnd::adapt_times(std::vector<double>& g_px) {
   std::nth_element(g_px.begin(), q, g_px.end());
   const double per_px = *q;  // s per pixel of edge travel
   if (opt_.fit_delay_px > 0)
-    delay_ns_ = s_to_ns(std::min(opt_.fit_delay_px * per_px, opt_.max_fit_delay_s));
+    delay_ns_ = s_to_ns(std::min(opt_.fit_delay_px * per_px, opt_.max_fit_delay_ns / 1e9));
   if (opt_.refractory_px > 0)
-    sae_.set_refractory_ns(s_to_ns(std::min(opt_.refractory_px * per_px, opt_.max_refractory_s)));
+    sae_.set_refractory_ns(s_to_ns(std::min(opt_.refractory_px * per_px, opt_.max_refractory_ns / 1e9)));
 }
 
 void EventFrontEnd::solve(std::size_t index) {
@@ -229,7 +229,7 @@ double EventFrontEnd::consistency(const VectorEstimate& now) {
       const double z = d.dot(ldlt.solve(d)) / 3.0;
       if (std::isfinite(z)) {
         // One update per solve, each of them a period apart.
-        const double a = std::min(1.0, ns_to_s(period_ns_) / opt_.consistency_time_constant_s);
+        const double a = std::min(1.0, ns_to_s(period_ns_) / (opt_.consistency_time_constant_ns / 1e9));
         lambda_ += a * (std::min(z, 10.0 * lambda_) - lambda_);
       }
     }

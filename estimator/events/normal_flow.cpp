@@ -55,7 +55,7 @@ bool solve(const Sums& S, Eigen::Vector3d& abc, Eigen::Matrix3d& Minv) {
 }
 
 double threshold(const PlaneFitOptions& o, double a, double b) {
-  return o.threshold_s + o.threshold_px * std::sqrt(a * a + b * b);
+  return o.threshold_ns / 1e9 + o.threshold_px * std::sqrt(a * a + b * b);
 }
 
 }  // namespace
@@ -170,8 +170,8 @@ std::optional<NormalFlow> fit_plane_points(const double* dx, const double* dy, c
     ssr += r * r;
   }
   const double dof = count - 3 + o.prior_dof;
-  const double var = dof > 0 ? (ssr + o.prior_dof * o.prior_sigma_s * o.prior_sigma_s) / dof
-                             : o.prior_sigma_s * o.prior_sigma_s;
+  const double var = dof > 0 ? (ssr + o.prior_dof * (o.prior_sigma_ns / 1e9) * (o.prior_sigma_ns / 1e9)) / dof
+                             : (o.prior_sigma_ns / 1e9) * (o.prior_sigma_ns / 1e9);
   f.cov_g = var * Minv.topLeftCorner<2, 2>();
   f.cov_g.diagonal().array() += o.relative_sigma * o.relative_sigma * f.g.squaredNorm();
   f.residual_rms = std::sqrt(ssr / count);

@@ -18,8 +18,8 @@ Sae::Sae(int width, int height, const SaeOptions& options)
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   plane_[0].assign(n, kEmpty);
   plane_[1].assign(n, kEmpty);
-  window_ns_ = s_to_ns(opt_.adaptive ? opt_.max_window_s : opt_.window_s);
-  refractory_ns_ = s_to_ns(opt_.refractory_s);
+  window_ns_ = opt_.adaptive ? opt_.max_window_ns : opt_.window_ns;
+  refractory_ns_ = opt_.refractory_ns;
 }
 
 void Sae::clear() {
@@ -29,7 +29,7 @@ void Sae::clear() {
   block_start_ = kEmpty;
   block_count_ = 0;
   rate_ = 0.0;
-  window_ns_ = s_to_ns(opt_.adaptive ? opt_.max_window_s : opt_.window_s);
+  window_ns_ = opt_.adaptive ? opt_.max_window_ns : opt_.window_ns;
 }
 
 // The rate is measured over blocks of a quarter time constant and smoothed exponentially:
@@ -40,7 +40,7 @@ void Sae::count_rate(TimeNs t) {
     block_count_ = 0;
   }
   const TimeNs dt = t - block_start_;
-  const TimeNs block = std::max<TimeNs>(1000, s_to_ns(0.25 * opt_.rate_time_constant_s));
+  const TimeNs block = std::max<TimeNs>(1000, s_to_ns(0.25 * (opt_.rate_time_constant_ns / 1e9)));
   if (dt >= block) {
     // block_count_ events in [block_start_, t).
     const double dts = ns_to_s(dt);
@@ -48,11 +48,11 @@ void Sae::count_rate(TimeNs t) {
     if (rate_ <= 0.0) {
       rate_ = r;
     } else {
-      rate_ += (1.0 - std::exp(-dts / opt_.rate_time_constant_s)) * (r - rate_);
+      rate_ += (1.0 - std::exp(-dts / (opt_.rate_time_constant_ns / 1e9))) * (r - rate_);
     }
     const double w = opt_.events_per_pixel * static_cast<double>(width_) *
                      static_cast<double>(height_) / rate_;
-    window_ns_ = s_to_ns(std::clamp(w, opt_.min_window_s, opt_.max_window_s));
+    window_ns_ = s_to_ns(std::clamp(w, opt_.min_window_ns / 1e9, opt_.max_window_ns / 1e9));
     block_start_ = t;
     block_count_ = 0;
   }

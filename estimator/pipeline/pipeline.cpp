@@ -10,6 +10,7 @@
 
 #include "twist/error.h"
 #include "twist/io/events.h"
+#include "twist/io/options.h"
 
 namespace twist::est {
 namespace fs = std::filesystem;
@@ -49,75 +50,32 @@ class Progress {
 
 }  // namespace
 
+const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
+  using S = EstimatorOptions;
+  static const io::Fields<S> pipeline = io::Fields<S>()
+      .value("use_radar", &S::use_radar, "", "run the radar front-end on radar.csv when present")
+      .value("use_events", &S::use_events, "", "run the event front-end on the events when present")
+      .value("run_smoother", &S::run_smoother, "", "fuse into twist.csv (false: front-ends only)")
+      .value("radar_plain_lsq", &S::radar_plain_lsq, "", "baseline: plain least squares on every detection")
+      .value("min_doppler_sigma", &S::min_doppler_sigma, "m/s", "floor of a radar's stated Doppler noise", io::ge(0))
+      .value("event_chunk", &S::event_chunk, "", "events read per chunk (bounds memory)", io::ge(1))
+      .value("seed", &S::seed, "", "RANSAC seed; scan k uses seed + k")
+      .value("progress", &S::progress, "", "progress bar on stderr for long sequences");
+  static const io::Fields<S> f = io::Fields<S>()
+      .section("pipeline", pipeline, "what runs")
+      .section("radar", &S::radar, RadarEgoOptions::fields(), "radar front-end (per scan)")
+      .section("events", &S::events, EventFrontEndOptions::fields(), "event front-end")
+      .section("smoother", &S::smoother, SmootherOptions::fields(), "continuous-time fixed-lag smoother");
+  return f;
+}
+
 EstimatorOptions EstimatorOptions::from_yaml_file(const fs::path& file) {
-  if (!fs::exists(file)) throw InputError(file.string(), "", "file does not exist");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::ParserException& e) {
-    throw InputError(file.string(), e.mark.line + 1, "YAML syntax error: " + e.msg);
-  }
   EstimatorOptions o;
-  if (!root || root.IsNull()) return o;
-  if (!root.IsMap()) throw InputError(file.string(), 1, "expected a YAML map");
-  try {
-    for (auto it = root.begin(); it != root.end(); ++it) {
-      const std::string key = it->first.as<std::string>();
-      const YAML::Node n = it->second;
-      if (key == "radar") {
-        o.radar = RadarEgoOptions::from_yaml(n);
-      } else if (key == "events") {
-        o.events = EventFrontEndOptions::from_yaml(n);
-      } else if (key == "smoother") {
-        o.smoother = SmootherOptions::from_yaml(n);
-        if (!n["loss"]) o.smoother.loss = robust_smoother().loss;
-      } else if (key == "pipeline") {
-        for (auto p = n.begin(); p != n.end(); ++p) {
-          const std::string k = p->first.as<std::string>();
-          if (k == "use_radar") o.use_radar = p->second.as<bool>();
-          else if (k == "use_events") o.use_events = p->second.as<bool>();
-          else if (k == "run_smoother") o.run_smoother = p->second.as<bool>();
-          else if (k == "radar_plain_lsq") o.radar_plain_lsq = p->second.as<bool>();
-          else if (k == "min_doppler_sigma") o.min_doppler_sigma = p->second.as<double>();
-          else if (k == "event_chunk") o.event_chunk = p->second.as<std::size_t>();
-          else if (k == "seed") o.seed = p->second.as<std::uint64_t>();
-          else if (k == "progress") o.progress = p->second.as<bool>();
-          else throw InputError(file.string(), p->first.Mark().line + 1, "unknown key 'pipeline." + k + "'");
-        }
-      } else {
-        throw InputError(file.string(), it->first.Mark().line + 1,
-                         "unknown section '" + key + "' (pipeline, radar, events, smoother)");
-      }
-    }
-  } catch (const InputError& e) {
-    if (e.file() == file.string()) throw;
-    throw InputError(file.string(), "", e.what());  // an options parser's own message, with the file
-  } catch (const YAML::Exception& e) {
-    throw InputError(file.string(), e.mark.line + 1, std::string("bad value: ") + e.msg);
-  }
-  if (o.event_chunk == 0) throw InputError(file.string(), "", "pipeline.event_chunk must be positive");
+  io::read_options_file(fields(), file, o);
   return o;
 }
 
-void EstimatorOptions::print(std::ostream& os) const {
-  os << "pipeline:\n  use_radar: " << (use_radar ? "true" : "false") << "\n  use_events: " << (use_events ? "true" : "false")
-     << "\n  run_smoother: " << (run_smoother ? "true" : "false")
-     << "\n  radar_plain_lsq: " << (radar_plain_lsq ? "true" : "false") << "\n  min_doppler_sigma: " << min_doppler_sigma
-     << "\n  event_chunk: " << event_chunk
-     << "\n  seed: " << seed << "\n";
-  os << "radar:\n";
-  std::ostringstream r;
-  radar.print(r);
-  std::istringstream rl(r.str());
-  for (std::string line; std::getline(rl, line);) os << "  " << line << "\n";
-  os << "events:\n";
-  events.print(os, 2);
-  os << "smoother:\n";
-  std::ostringstream s;
-  smoother.print(s);
-  std::istringstream sl(s.str());
-  for (std::string line; std::getline(sl, line);) os << "  " << line << "\n";
-}
+void EstimatorOptions::print(std::ostream& os) const { fields().print(os, *this); }
 
 void EstimatorSummary::print(std::ostream& os) const {
   os << "summary:\n";

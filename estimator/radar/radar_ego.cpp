@@ -11,7 +11,7 @@
 #include <utility>
 
 #include "twist/error.h"
-#include "twist/yaml_value.h"
+#include "twist/io/options.h"
 
 namespace twist::est {
 namespace {
@@ -641,119 +641,45 @@ RadarEgoResult estimate_radar_velocity_lsq(const RadarScan& scan, const RadarCal
 // ---------------------------------------------------------------------------------------------
 // Options
 
-std::string RadarEgoOptions::validate() const {
-  // Plain string appends: this runs once per scan and must not cost a stream.
-  std::string e;
-  if (!(inlier_sigma > 0.0)) e += "inlier_sigma must be > 0; ";
-  if (!(refit_sigma > 0.0)) e += "refit_sigma must be > 0; ";
-  if (!(success_probability > 0.0 && success_probability < 1.0))
-    e += "success_probability must be in (0, 1); ";
-  if (min_iterations < 0) e += "min_iterations must be >= 0; ";
-  if (max_iterations < 1 || max_iterations < min_iterations)
-    e += "max_iterations must be >= max(1, min_iterations); ";
-  if (min_inliers < 2) e += "min_inliers must be >= 2; ";
-  if (!(min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0))
-    e += "min_inlier_fraction must be in [0, 1]; ";
-  if (!(max_condition >= 1.0)) e += "max_condition must be >= 1; ";
-  if (!(min_sample_det >= 0.0 && min_sample_det < 1.0)) e += "min_sample_det must be in [0, 1); ";
-  if (!(max_speed > 0.0)) e += "max_speed must be > 0; ";
-  if (!(min_range > 0.0 && std::isfinite(min_range))) e += "min_range must be > 0; ";
-  if (!(zero_velocity_fraction > 0.0 && zero_velocity_fraction <= 1.0))
-    e += "zero_velocity_fraction must be in (0, 1]; ";
-  if (!(zero_velocity_chi2 > 0.0 && zero_velocity_chi2 < 1.0))
-    e += "zero_velocity_chi2 must be in (0, 1); ";
-  if (refit_iterations < 1) e += "refit_iterations must be >= 1; ";
-  if (reclassify_passes < 0) e += "reclassify_passes must be >= 0; ";
-  if (!(loss_scale > 0.0)) e += "loss_scale must be > 0; ";
-  if (e.size() >= 2) e.resize(e.size() - 2);
-  return e;
+const io::Fields<RadarEgoOptions>& RadarEgoOptions::fields() {
+  using S = RadarEgoOptions;
+  using io::ge;
+  using io::gt;
+  using io::in;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("inlier_sigma", &S::inlier_sigma, "", "RANSAC inlier gate |r_i| <= inlier_sigma * s_i", gt(0))
+      .value("refit_sigma", &S::refit_sigma, "", "gate of the refit (wider: trimming at 3 s_i biases)", gt(0))
+      .value("success_probability", &S::success_probability, "", "chance that one sample is all inliers", in(0, 1, "()"))
+      .value("min_iterations", &S::min_iterations, "", "RANSAC samples drawn at least", ge(0))
+      .value("max_iterations", &S::max_iterations, "", "RANSAC samples drawn at most", ge(1))
+      .value("min_inliers", &S::min_inliers, "", "fewer inliers: refuse", ge(2))
+      .value("min_inlier_fraction", &S::min_inlier_fraction, "", "inliers / detections below this: refuse", in(0, 1))
+      .value("max_condition", &S::max_condition, "", "refuse a worse-conditioned information", ge(1))
+      .value("min_sample_det", &S::min_sample_det, "", "skip minimal samples of smaller |det|", in(0, 1, "[)"))
+      .value("max_speed", &S::max_speed, "m/s", "faster hypotheses are absurd", gt(0))
+      .value("min_range", &S::min_range, "m", "a closer detection makes the scan invalid", gt(0))
+      .value("zero_velocity_test", &S::zero_velocity_test, "", "test v = 0 before RANSAC")
+      .value("zero_velocity_fraction", &S::zero_velocity_fraction, "", "share of tiny |d| to try v = 0", in(0, 1, "(]"))
+      .value("zero_velocity_chi2", &S::zero_velocity_chi2, "", "keep v = 0 inside this chi-square quantile", in(0, 1, "()"))
+      .value("refit_iterations", &S::refit_iterations, "", "most IRLS steps on the final inliers", ge(1))
+      .value("reclassify_passes", &S::reclassify_passes, "", "most regates with the refit v", ge(0))
+      .choice("loss", &S::loss, {{"none", RadarLoss::kNone}, {"huber", RadarLoss::kHuber}, {"cauchy", RadarLoss::kCauchy}},
+              "robust loss of the refit")
+      .value("loss_scale", &S::loss_scale, "", "loss knee in units of s_i", gt(0))
+      .value("planar_when_flat", &S::planar_when_flat, "", "all z == 0: solve as a 2-D radar")
+      .value("inflate_covariance", &S::inflate_covariance, "", "scale s_i^2 by chi2 / dof when above 1")
+      .rule("max_iterations", [](const S& o) { return o.max_iterations >= o.min_iterations; },
+            "must be >= min_iterations");
+  return f;
 }
 
-namespace {
+// This runs once per scan: the table's checks build no text unless one fails.
+std::string RadarEgoOptions::validate() const { return fields().problem(*this, "radar"); }
 
-const char* loss_name(RadarLoss l) {
-  switch (l) {
-    case RadarLoss::kHuber: return "huber";
-    case RadarLoss::kCauchy: return "cauchy";
-    case RadarLoss::kNone: break;
-  }
-  return "none";
+RadarEgoOptions RadarEgoOptions::from_yaml(const YAML::Node& node, const std::string& file, const std::string& path) {
+  return io::read_options(fields(), node, file, path);
 }
 
-template <typename T>
-void read(const YAML::Node& node, const std::string& key, T& out) {
-  read_yaml_value(node, "radar_ego options", key, out);
-}
-
-}  // namespace
-
-RadarEgoOptions RadarEgoOptions::from_yaml(const YAML::Node& node) {
-  RadarEgoOptions o;
-  if (!node || node.IsNull()) return o;
-  if (!node.IsMap()) throw InputError("radar_ego options", "", "expected a map of options");
-  for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node& v = kv.second;
-    if (key == "inlier_sigma") read(v, key, o.inlier_sigma);
-    else if (key == "refit_sigma") read(v, key, o.refit_sigma);
-    else if (key == "success_probability") read(v, key, o.success_probability);
-    else if (key == "min_iterations") read(v, key, o.min_iterations);
-    else if (key == "max_iterations") read(v, key, o.max_iterations);
-    else if (key == "min_inliers") read(v, key, o.min_inliers);
-    else if (key == "min_inlier_fraction") read(v, key, o.min_inlier_fraction);
-    else if (key == "max_condition") read(v, key, o.max_condition);
-    else if (key == "min_sample_det") read(v, key, o.min_sample_det);
-    else if (key == "max_speed") read(v, key, o.max_speed);
-    else if (key == "min_range") read(v, key, o.min_range);
-    else if (key == "zero_velocity_test") read(v, key, o.zero_velocity_test);
-    else if (key == "zero_velocity_fraction") read(v, key, o.zero_velocity_fraction);
-    else if (key == "zero_velocity_chi2") read(v, key, o.zero_velocity_chi2);
-    else if (key == "refit_iterations") read(v, key, o.refit_iterations);
-    else if (key == "reclassify_passes") read(v, key, o.reclassify_passes);
-    else if (key == "loss_scale") read(v, key, o.loss_scale);
-    else if (key == "planar_when_flat") read(v, key, o.planar_when_flat);
-    else if (key == "inflate_covariance") read(v, key, o.inflate_covariance);
-    else if (key == "loss") {
-      std::string s;
-      read(v, key, s);
-      if (s == "none") o.loss = RadarLoss::kNone;
-      else if (s == "huber") o.loss = RadarLoss::kHuber;
-      else if (s == "cauchy") o.loss = RadarLoss::kCauchy;
-      else throw InputError("radar_ego options", key, "unknown loss '" + s + "' (none, huber, cauchy)");
-    } else {
-      throw InputError("radar_ego options", key, "unknown option");
-    }
-  }
-  if (std::string bad = o.validate(); !bad.empty())
-    throw InputError("radar_ego options", "", bad);
-  return o;
-}
-
-void RadarEgoOptions::print(std::ostream& os) const {
-  const auto flags = os.flags();
-  const auto prec = os.precision(17);
-  os << "inlier_sigma: " << inlier_sigma << "\n"
-     << "refit_sigma: " << refit_sigma << "\n"
-     << "success_probability: " << success_probability << "\n"
-     << "min_iterations: " << min_iterations << "\n"
-     << "max_iterations: " << max_iterations << "\n"
-     << "min_inliers: " << min_inliers << "\n"
-     << "min_inlier_fraction: " << min_inlier_fraction << "\n"
-     << "max_condition: " << max_condition << "\n"
-     << "min_sample_det: " << min_sample_det << "\n"
-     << "max_speed: " << max_speed << "\n"
-     << "min_range: " << min_range << "\n"
-     << "zero_velocity_test: " << (zero_velocity_test ? "true" : "false") << "\n"
-     << "zero_velocity_fraction: " << zero_velocity_fraction << "\n"
-     << "zero_velocity_chi2: " << zero_velocity_chi2 << "\n"
-     << "refit_iterations: " << refit_iterations << "\n"
-     << "reclassify_passes: " << reclassify_passes << "\n"
-     << "loss: " << loss_name(loss) << "\n"
-     << "loss_scale: " << loss_scale << "\n"
-     << "planar_when_flat: " << (planar_when_flat ? "true" : "false") << "\n"
-     << "inflate_covariance: " << (inflate_covariance ? "true" : "false") << "\n";
-  os.precision(prec);
-  os.flags(flags);
-}
+void RadarEgoOptions::print(std::ostream& os, int indent) const { fields().print(os, *this, indent); }
 
 }  // namespace twist::est

@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "twist/io/options.h"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
@@ -212,42 +214,23 @@ BodyVelocityResult body_velocity_from_radars(const std::vector<SensorVelocity>& 
 // ---------------------------------------------------------------------------------------------
 // Options
 
-std::string BodyVelocityOptions::validate() const {
-  std::string e;
-  if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) e += "rank_tolerance must be in (0, 1); ";
-  if (!(observable_tolerance > 0.0 && observable_tolerance < 1.0))
-    e += "observable_tolerance must be in (0, 1); ";
-  if (e.size() >= 2) e.resize(e.size() - 2);
-  return e;
+const io::Fields<BodyVelocityOptions>& BodyVelocityOptions::fields() {
+  using S = BodyVelocityOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("rank_tolerance", &S::rank_tolerance, "", "eigenvalues below this times the largest are unobservable",
+             io::in(0, 1, "()"))
+      .value("observable_tolerance", &S::observable_tolerance, "", "observable when its unobservable part is below",
+             io::in(0, 1, "()"));
+  return f;
 }
 
-BodyVelocityOptions BodyVelocityOptions::from_yaml(const YAML::Node& node) {
-  BodyVelocityOptions o;
-  if (!node || node.IsNull()) return o;
-  if (!node.IsMap()) throw InputError("body_velocity options", "", "expected a map of options");
-  for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
-    double* target = nullptr;
-    if (key == "rank_tolerance") target = &o.rank_tolerance;
-    else if (key == "observable_tolerance") target = &o.observable_tolerance;
-    else throw InputError("body_velocity options", key, "unknown option");
-    try {
-      *target = kv.second.as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError("body_velocity options", key,
-                       "cannot read '" + YAML::Dump(kv.second) + "' as a number");
-    }
-  }
-  if (std::string bad = o.validate(); !bad.empty())
-    throw InputError("body_velocity options", "", bad);
-  return o;
+std::string BodyVelocityOptions::validate() const { return fields().problem(*this, "body_velocity"); }
+
+BodyVelocityOptions BodyVelocityOptions::from_yaml(const YAML::Node& node, const std::string& file,
+                                                   const std::string& path) {
+  return io::read_options(fields(), node, file, path);
 }
 
-void BodyVelocityOptions::print(std::ostream& os) const {
-  const auto prec = os.precision(17);
-  os << "rank_tolerance: " << rank_tolerance << "\n"
-     << "observable_tolerance: " << observable_tolerance << "\n";
-  os.precision(prec);
-}
+void BodyVelocityOptions::print(std::ostream& os, int indent) const { fields().print(os, *this, indent); }
 
 }  // namespace twist::est

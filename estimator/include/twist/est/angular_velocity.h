@@ -50,6 +50,10 @@
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
@@ -95,8 +99,11 @@ struct AngularSolveOptions {
   bool scale_covariance = true;      // scale the covariance by sigma0^2; false: trust cov_g
   int jackknife_blocks = 4;          // B: inflate it by a B x B spatial block jackknife; <= 1: off
 
-  static AngularSolveOptions from_yaml(const YAML::Node& node);
-  void print(std::ostream& os, int indent = 0) const;
+  static const io::Fields<AngularSolveOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: events.solver.key: problem".
+  static AngularSolveOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                          const std::string& path = "events.solver");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
   void validate() const;
 };
 

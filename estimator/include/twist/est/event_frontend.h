@@ -2,10 +2,10 @@
 // (a bounded number per time slice) -> normal flows in normalised coordinates -> w_C per slice
 // -> w_B = R_BC w_C with covariance R_BC cov R_BC^T, at the output rate.
 //
-// Fits are delayed by fit_delay_s: fitted on arrival, an event sees only the neighbours that
+// Fits are delayed by fit_delay_ns: fitted on arrival, an event sees only the neighbours that
 // fired before it, so those along the edge are kept only when early; that truncation makes the
 // surface too flat (normal speed, hence |w|, too large). Waiting until the edge has passed gives
-// the fit neighbours on both sides. A slice is solved once its last event is fit_delay_s old.
+// the fit neighbours on both sides. A slice is solved once its last event is fit_delay_ns old.
 // The SAE keeps an edge's onset: a pixel's events within the refractory period are dropped,
 // so that a surface is not made flatter by the trailing events of the same edge. Both times
 // scale with the time an edge takes to cross a pixel, the lower quartile of |g| in the latest
@@ -13,7 +13,7 @@
 //
 // With a radar, set_linear_velocity() gives v_B; the camera's own velocity carries the lever
 // arm: v_C = R_BC^T (v_B + w_B x t_BC) with w_B the latest estimate. Without one (or when the
-// latest velocity is older than velocity_timeout_s) v_C = 0: rotation only (a camera mounted
+// latest velocity is older than velocity_timeout_ns) v_C = 0: rotation only (a camera mounted
 // off the body's origin then also sees the flow of its own w_B x t_BC, unmodelled).
 // Covariance: the solver's (model noise, sigma0, spatial jackknife) misses errors that all flows
 // of a solve share (depth model, time-surface bias), and on rendered scenes it was 5-10 times too
@@ -42,6 +42,10 @@
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
@@ -50,11 +54,11 @@ struct EventFrontEndOptions {
   Route route = Route::kNormalFlow;  // "normal_flow" (general, default) or "epipolar" (paper)
   double output_rate_hz = 500.0;     // one estimate per slice of 1 / rate (s)
   int fits_per_slice = 1500;         // plane-fit budget per slice (attempts, bounds the cost)
-  double fit_delay_s = 0.004;        // fit delay (s) until the edge speed is known, or always
+  TimeNs fit_delay_ns = 4'000'000;    // fit delay until the edge speed is known, or always
   double fit_delay_px = 2.0;         // adaptive fit delay: edge travel (px) at the median speed; 0: fixed
-  double max_fit_delay_s = 0.05;     // upper clamp of the adaptive fit delay (s): 2 px at 40 px/s
-  double refractory_px = 3.0;        // adaptive SAE refractory: edge travel (px); 0: sae.refractory_s
-  double max_refractory_s = 0.03;    // upper clamp of the adaptive refractory period (s)
+  TimeNs max_fit_delay_ns = 50'000'000;  // upper clamp of the adaptive fit delay: 2 px at 40 px/s
+  double refractory_px = 3.0;        // adaptive SAE refractory: edge travel (px); 0: sae.refractory_ns
+  TimeNs max_refractory_ns = 30'000'000;  // upper clamp of the adaptive refractory period
   int patch_size_px = 60;            // square patches sharing one inverse depth / full flow: each
                                      // patch's depth costs one flow's information (a 10 px patch
                                      // rarely holds 2 flows of a slice), while a constant depth
@@ -64,16 +68,19 @@ struct EventFrontEndOptions {
   int solve_slices = 3;              // slices of flows in each solve (a sliding window; the
                                      // pipeline gives the smoother 1 / solve_slices of each one's
                                      // information, since neighbours share their flows)
-  double velocity_timeout_s = 0.2;   // a linear velocity older than this is ignored (v = 0)
+  TimeNs velocity_timeout_ns = 200'000'000;  // a linear velocity older than this is ignored (v = 0)
   bool warm_start = true;            // seed each solve's noise model with the previous w
   bool consistency_scale = true;     // scale covariances by the estimates' own consistency
-  double consistency_time_constant_s = 0.5;  // averaging time of that scale (s)
+  TimeNs consistency_time_constant_ns = 500'000'000;  // averaging time of that scale
   SaeOptions sae;                    // surface of active events
   PlaneFitOptions plane;             // local plane fit
   AngularSolveOptions solver;        // angular-velocity solve
 
-  static EventFrontEndOptions from_yaml(const YAML::Node& node);  // missing keys: defaults
-  void print(std::ostream& os, int indent = 0) const;             // YAML, loadable back
+  static const io::Fields<EventFrontEndOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: events.key: problem".
+  static EventFrontEndOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                          const std::string& path = "events");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
   void validate() const;  // throws InputError naming the field
 };
 
@@ -154,7 +161,7 @@ class EventFrontEnd {
   int slice_attempts_ = 0;
   std::uint64_t stride_ = 1;
   std::uint64_t since_fit_ = 0;
-  std::deque<Event> pending_;  // events chosen for a fit, waiting for fit_delay_s
+  std::deque<Event> pending_;  // events chosen for a fit, waiting for fit_delay_ns
   std::vector<FlowMeasurement> solve_flows_;
 
   // The last 2 solve_slices + 1 solves (stamp, w_C, unscaled cov) and the running scale.

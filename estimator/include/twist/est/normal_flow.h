@@ -7,7 +7,7 @@
 // robustly: "trim" refits after dropping the worst point while it exceeds the threshold;
 // "ransac" first picks, among the planes through the event and two neighbours (all of them
 // for 3x3, max_hypotheses for 5x5), the one of least MSAC cost sum min(r^2, thr^2) with a
-// threshold set by their median slope, then refits on its inliers and trims. Threshold: |residual| > threshold_s + threshold_px |g| (a time, or
+// threshold set by their median slope, then refits on its inliers and trims. Threshold: |residual| > threshold_ns + threshold_px |g| (a time, or
 // a distance along the flow). Noise: sigma^2 = (SSR + nu0 sigma0^2) / (n - 3 + nu0) pools
 // the fit's residuals with a prior (sigma0, nu0), so that a fit with 2 degrees of freedom
 // does not claim an accidental near-zero variance; cov(a, b, c) = sigma^2 (X^T X)^-1, plus
@@ -25,6 +25,10 @@
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
@@ -33,19 +37,22 @@ struct PlaneFitOptions {
   int radius = 1;                    // neighbourhood half-size: 1 -> 3x3, 2 -> 5x5
   Method method = Method::kRansac;   // "trim" or "ransac"
   int min_support = 0;               // inliers needed, the event included; 0: 6 (3x3) or 10 (5x5)
-  double threshold_s = 2e-4;         // residual threshold, time part (s)
+  TimeNs threshold_ns = 200'000;     // residual threshold, time part
   double threshold_px = 0.5;         // residual threshold, distance part (px along the flow)
   int max_hypotheses = 64;           // ransac: planes tried (all of them for 3x3), <= 276
   double min_speed_px_s = 2.0;       // slower fits are refused (stale surfaces)
   double max_speed_px_s = 2e4;       // faster fits are refused (flat: flicker, bursts)
-  double prior_sigma_s = 1e-4;       // prior timestamp noise sigma0 (s)
+  TimeNs prior_sigma_ns = 100'000;   // prior timestamp noise sigma0
   double prior_dof = 2.0;            // its weight nu0 in degrees of freedom
   double relative_sigma = 0.0;       // model error of g as a fraction of |g| (non-planar surfaces)
 
   int support_needed() const { return min_support > 0 ? min_support : (radius == 1 ? 6 : 10); }
 
-  static PlaneFitOptions from_yaml(const YAML::Node& node);
-  void print(std::ostream& os, int indent = 0) const;
+  static const io::Fields<PlaneFitOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: events.plane.key: problem".
+  static PlaneFitOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                          const std::string& path = "events.plane");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
   void validate() const;
 };
 

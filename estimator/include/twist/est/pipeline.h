@@ -17,6 +17,11 @@
 #include "twist/est/smoother.h"
 #include "twist/io/sequence.h"
 
+namespace twist::io {
+template <class S>
+class Fields;
+}
+
 namespace twist::est {
 
 struct EstimatorOptions {
@@ -41,10 +46,10 @@ struct EstimatorOptions {
     return s;
   }
 
-  // YAML with optional sections pipeline:, radar:, events:, smoother:; unknown keys are errors
-  // that name the file.
+  static const io::Fields<EstimatorOptions>& fields();  // sections pipeline, radar, events, smoother
+  // The defaults with the YAML file read over them; InputError "file:line: key.path: problem".
   static EstimatorOptions from_yaml_file(const std::filesystem::path& file);
-  void print(std::ostream& os) const;
+  void print(std::ostream& os) const;  // the full configuration with comments, read back the same
 };
 
 struct EstimatorSummary {

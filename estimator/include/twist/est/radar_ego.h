@@ -21,6 +21,10 @@
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
@@ -51,12 +55,12 @@ struct RadarEgoOptions {
   bool inflate_covariance = false;    // noise larger than calibrated (chi2 / dof > 1): scale all
                                       // s_i^2 by it, regate and refit until consistent
 
-  // Reads the keys present in `node` over the defaults; throws InputError("radar_ego options",
-  // key, problem) on an unknown key, a wrong type or a value out of range.
-  static RadarEgoOptions from_yaml(const YAML::Node& node);
-  // YAML that from_yaml reads back to the same options.
-  void print(std::ostream& os) const;
-  // Empty when usable, otherwise what is wrong.
+  static const io::Fields<RadarEgoOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: radar.key: problem".
+  static RadarEgoOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                                   const std::string& path = "radar");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
+  // Empty when usable, otherwise what is wrong ("radar.key: problem").
   std::string validate() const;
 };
 

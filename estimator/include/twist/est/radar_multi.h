@@ -22,6 +22,10 @@
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
@@ -52,9 +56,12 @@ struct BodyVelocityOptions {
   double observable_tolerance = 1e-6;  // a component is observable when its part in the
                                        // unobservable subspace is below this
 
-  static BodyVelocityOptions from_yaml(const YAML::Node& node);  // throws InputError
-  void print(std::ostream& os) const;                            // YAML, read back by from_yaml
-  std::string validate() const;                                  // empty when usable
+  static const io::Fields<BodyVelocityOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: body_velocity.key: problem".
+  static BodyVelocityOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                                       const std::string& path = "body_velocity");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
+  std::string validate() const;                        // empty when usable
 };
 
 struct BodyVelocityResult {

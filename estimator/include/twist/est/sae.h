@@ -13,21 +13,28 @@
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
 struct SaeOptions {
-  double window_s = 0.1;           // fixed window (s): entries older than this are stale (an edge
+  TimeNs window_ns = 100'000'000;  // fixed window: entries older than this are stale (an edge
                                    // at 40 px/s takes 75 ms across a 3 x 3 neighbourhood)
   bool adaptive = false;           // adapt the window to the event rate instead
   double events_per_pixel = 0.5;   // adaptive: events per pixel the window should hold
-  double min_window_s = 0.002;     // adaptive: lower clamp (s)
-  double max_window_s = 0.05;      // adaptive: upper clamp (s)
-  double rate_time_constant_s = 0.005;  // adaptive: smoothing of the event-rate estimate (s)
-  double refractory_s = 0.005;     // a pixel's events this soon after its recorded one are dropped
+  TimeNs min_window_ns = 2'000'000;  // adaptive: lower clamp
+  TimeNs max_window_ns = 50'000'000;  // adaptive: upper clamp
+  TimeNs rate_time_constant_ns = 5'000'000;  // adaptive: smoothing of the event-rate estimate
+  TimeNs refractory_ns = 5'000'000;  // a pixel's events this soon after its recorded one are dropped
 
-  static SaeOptions from_yaml(const YAML::Node& node);  // missing keys keep their defaults
-  void print(std::ostream& os, int indent = 0) const;   // YAML, loadable by from_yaml
+  static const io::Fields<SaeOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: events.sae.key: problem".
+  static SaeOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                          const std::string& path = "events.sae");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
   void validate() const;                                // throws InputError naming the field
 };
 

@@ -35,6 +35,10 @@
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
@@ -109,7 +113,7 @@ struct SmootherOptions {
                                          //   held until observable: 2 radar mounts, or flows + radar
   bool estimate_radar_time_offsets = false;  // also those of the radars but the reference one
   int reference_radar = 0;               // its clock is the time base when offsets are estimated
-  double time_offset_prior_sigma_ns = 10e6;  // prior on an estimated offset around its initial value
+  TimeNs time_offset_prior_sigma_ns = 10'000'000;  // prior on an estimated offset around its initial value
   bool tightly_coupled = false;          // accept Doppler and normal-flow residuals
   double inverse_depth_init = 0.2;       // 1/m, when a patch's depth cannot be solved for
   double inverse_depth_prior_sigma = 0.0;// 1/m, prior around the initial inverse depth; 0: none
@@ -125,12 +129,12 @@ struct SmootherOptions {
     return !estimate_time_offsets && !estimate_radar_time_offsets && !tightly_coupled &&
            loss == SmootherLoss::kNone;
   }
-  // Reads the keys present in `node` over the defaults; throws InputError("smoother options",
-  // key, problem) on an unknown key, a wrong type or a value out of range.
-  static SmootherOptions from_yaml(const YAML::Node& node);
-  // YAML that from_yaml reads back to the same options.
-  void print(std::ostream& os) const;
-  // Empty when usable, otherwise what is wrong.
+  static const io::Fields<SmootherOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: smoother.key: problem".
+  static SmootherOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                                   const std::string& path = "smoother");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
+  // Empty when usable, otherwise what is wrong ("smoother.key: problem").
   std::string validate() const;
 };
 

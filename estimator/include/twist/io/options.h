@@ -310,6 +310,14 @@ std::string Fields<S>::unknown(const std::string& key) const {
   return unknown_key_problem(key, keys(), renamed_);
 }
 
+// The defaults of S with the keys of `node` read over them.
+template <class S>
+S read_options(const Fields<S>& table, const YAML::Node& node, const std::string& file, const std::string& path) {
+  S s;
+  table.read(node, s, file, path);
+  return s;
+}
+
 // Reads `file` over `s` with `table`; an empty file changes nothing.
 template <class S>
 void read_options_file(const Fields<S>& table, const std::filesystem::path& file, S& s) {
