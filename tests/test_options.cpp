@@ -1,13 +1,17 @@
-// LIBS: twist_options
+// LIBS: twist_options twist_pipeline
 // LABELS: unit
 // The options toolkit: reading, checks, the error form "file:line: key.path: problem", time
 // units, printing that reads back.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "twist/io/options.h"
 #include "twist/error.h"
+#include "twist/est/pipeline.h"
+#include "twist/est/radar_multi.h"
 
 namespace twist::io {
 namespace {
@@ -154,6 +158,99 @@ TEST(Options, NumberText) {
   EXPECT_EQ(number_text(2.0), "2");
   EXPECT_EQ(number_text(std::int64_t{-5}), "-5");
   for (double v : {0.1, 1.0 / 3.0, 2e-4, 1e308}) EXPECT_EQ(std::stod(number_text(v)), v);
+}
+
+// Each section of the estimator's config: a bad key, a bad value and a wrong type, each reported
+// as file:line: key.path: problem.
+std::string estimator_error(const std::string& yaml) {
+  const auto file = std::filesystem::temp_directory_path() / "twist_test_options.yaml";
+  std::ofstream(file) << yaml;
+  try {
+    est::EstimatorOptions::from_yaml_file(file);
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    return w.substr(w.find(".yaml:") + 5);  // ":line: key.path: problem"
+  }
+  return "no error";
+}
+
+TEST(Options, EstimatorSectionsReportFileLineAndKeyPath) {
+  struct Case {
+    const char* yaml;
+    const char* error;
+  };
+  const Case cases[] = {
+      {"pipeline:\n  bogus: 3\n", ":2: pipeline.bogus: unknown key (known: use_radar, "},
+      {"pipeline:\n  event_chunk: 0\n", ":2: pipeline.event_chunk: must be >= 1, read 0"},
+      {"pipeline:\n  use_radar: yes please\n", ":2: pipeline.use_radar: expected true or false, read 'yes please'"},
+      {"radar: {bogus: 3}\n", ":1: radar.bogus: unknown key (known: inlier_sigma, "},
+      {"radar: {inlier_sigma: -3}\n", ":1: radar.inlier_sigma: must be > 0, read -3"},
+      {"radar:\n  loss: l1\n", ":2: radar.loss: must be one of none, huber, cauchy, read 'l1'"},
+      {"radar:\n  max_iterations: many\n", ":2: radar.max_iterations: expected an integer, read 'many'"},
+      {"radar:\n  min_iterations: 50\n  max_iterations: 10\n", ":3: radar.max_iterations: must be >= min_iterations"},
+      {"events:\n  bogus: 3\n", ":2: events.bogus: unknown key (known: route, "},
+      {"events:\n  output_rate_hz: -5\n", ":2: events.output_rate_hz: must be in (0, 100000], read -5"},
+      {"events:\n  fits_per_slice: many\n", ":2: events.fits_per_slice: expected an integer, read 'many'"},
+      {"events:\n  fit_delay_s: 0.004\n", ":2: events.fit_delay_s: renamed: use fit_delay_ns (nanoseconds, or e.g. 30ms)"},
+      {"events:\n  sae:\n    bogus: 3\n", ":3: events.sae.bogus: unknown key (known: window_ns, "},
+      {"events:\n  sae:\n    window_ns: 0\n", ":3: events.sae.window_ns: must be > 0, read 0"},
+      {"events:\n  sae:\n    window_ns: fast\n", ":3: events.sae.window_ns: expected a time in ns"},
+      {"events:\n  sae:\n    window_s: 0.03\n", ":3: events.sae.window_s: renamed: use window_ns (nanoseconds, or e.g. 30ms)"},
+      {"events:\n  plane: {bogus: 1}\n", ":2: events.plane.bogus: unknown key (known: radius, "},
+      {"events:\n  plane: {radius: 3}\n", ":2: events.plane.radius: must be in [1, 2], read 3"},
+      {"events:\n  plane: {threshold_px: [1]}\n", ":2: events.plane.threshold_px: expected a number, read '[1]'"},
+      {"events:\n  solver: {bogus: 1}\n", ":2: events.solver.bogus: unknown key (known: loss, "},
+      {"events:\n  solver: {min_flows: 2}\n", ":2: events.solver.min_flows: must be >= 3, read 2"},
+      {"events:\n  solver: {robust_scale: 7}\n", ":2: events.solver.robust_scale: expected true or false, read '7'"},
+      {"smoother: {bogus: 3}\n", ":1: smoother.bogus: unknown key (known: knot_spacing_ns, "},
+      {"smoother:\n  knot_spacing_ns: 5\n", ":2: smoother.knot_spacing_ns: must be in [1000000, 10000000000], read 5"},
+      {"smoother:\n  window_knots: 2.5\n", ":2: smoother.window_knots: expected an integer, read '2.5'"},
+      {"smoother:\n  knot_spacing_ns: 0.5s\n", ":2: smoother.max_gap_ns: must exceed two knot spacings"},
+      {"radr: {x: 1}\n", ":1: radr: unknown key (known: pipeline, radar, events, smoother)"},
+      {"events: [1, 2]\n", ":1: events: expected a map of options"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = estimator_error(c.yaml);
+    EXPECT_EQ(e.rfind(c.error, 0), 0u) << c.yaml << " gave " << e;
+  }
+}
+
+TEST(Options, BodyVelocitySection) {
+  auto err = [](const char* yaml) {
+    try {
+      est::BodyVelocityOptions::from_yaml(YAML::Load(yaml), "m.yaml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(err("rank_tol: 1"), "m.yaml:1: body_velocity.rank_tol: unknown key (known: rank_tolerance, observable_tolerance)");
+  EXPECT_EQ(err("rank_tolerance: 2"), "m.yaml:1: body_velocity.rank_tolerance: must be in (0, 1), read 2");
+  EXPECT_EQ(err("rank_tolerance: x"), "m.yaml:1: body_velocity.rank_tolerance: expected a number, read 'x'");
+}
+
+TEST(Options, EstimatorPrintReadPrintIsIdentical) {
+  est::EstimatorOptions o;
+  o.use_events = false;
+  o.events.sae.window_ns = 30'000'000;
+  o.events.plane.method = est::PlaneFitOptions::Method::kTrim;
+  o.smoother.loss = est::SmootherLoss::kHuber;
+  o.smoother.function_tolerance = 1.0 / 3.0;
+  o.radar.min_sample_det = 0.1;
+  std::ostringstream a;
+  o.print(a);
+  const auto file = std::filesystem::temp_directory_path() / "twist_test_options_print.yaml";
+  std::ofstream(file) << a.str();
+  const auto back = est::EstimatorOptions::from_yaml_file(file);
+  std::ostringstream b;
+  back.print(b);
+  EXPECT_EQ(a.str(), b.str());
+  EXPECT_EQ(back.smoother.function_tolerance, 1.0 / 3.0);
+  EXPECT_EQ(back.events.sae.window_ns, 30'000'000);
+  EXPECT_FALSE(back.use_events);
+  // Options made in code are checked by the same table.
+  o.radar.inlier_sigma = -1;
+  EXPECT_EQ(o.radar.validate(), "radar.inlier_sigma: must be > 0, is -1");
 }
 
 }  // namespace

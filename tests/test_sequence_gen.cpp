@@ -32,7 +32,7 @@ GenOptions radar_only(const std::string& scene, const std::string& profile, doub
   GenOptions o;
   o.scene = scene;
   o.profile = profile;
-  o.duration_s = duration;
+  o.duration_ns = s_to_ns(duration);
   o.seed = seed;
   o.events = false;  // the ground truth is what these tests check; rendering would only cost time
   return o;
@@ -73,7 +73,7 @@ TEST(SequenceGen, SameArgumentsSameBytesOtherSeedOtherTrajectory) {
   GenOptions o;
   o.scene = "room";
   o.profile = "lissajous";
-  o.duration_s = 0.1;
+  o.duration_ns = 100'000'000;
   o.seed = 5;
   o.noise = "realistic";
   generate_sequence(o, dir / "a");

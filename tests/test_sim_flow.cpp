@@ -391,11 +391,11 @@ TEST(SimFlow, OptionsFromYamlRoundTripAndErrors) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(err("lambda_px: 0.5\nlamda: 2\n").rfind("sim.yaml:2: unknown key 'lamda'", 0), 0u)
+  EXPECT_EQ(err("lambda_px: 0.5\nlamda: 2\n").rfind("sim.yaml:2: sampling.lamda: unknown key (known: lambda_px, dt_min_ns, dt_max_ns)", 0), 0u)
       << err("lambda_px: 0.5\nlamda: 2\n");
-  EXPECT_EQ(err("lambda_px: fast\n").rfind("sim.yaml:1: lambda_px: cannot read 'fast'", 0), 0u)
+  EXPECT_EQ(err("lambda_px: fast\n").rfind("sim.yaml:1: sampling.lambda_px: expected a number, read 'fast'", 0), 0u)
       << err("lambda_px: fast\n");
-  EXPECT_EQ(err("dt_min_ns: 100\ndt_max_ns: 10\n").rfind("sim.yaml:2: dt_max_ns: must be >=", 0), 0u)
+  EXPECT_EQ(err("dt_min_ns: 100\ndt_max_ns: 10\n").rfind("sim.yaml:2: sampling.dt_max_ns: must be >=", 0), 0u)
       << err("dt_min_ns: 100\ndt_max_ns: 10\n");
   EXPECT_NE(err("[1, 2]").find("expected a map"), std::string::npos);
 }

@@ -99,7 +99,7 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
     g.scene = q.scene;
     g.profile = q.profile;
     g.seed = q.seed;
-    g.duration_s = duration;
+    g.duration_ns = twist::s_to_ns(duration);
     g.noise = "realistic";
     const fs::path seq = out / "seqs" / q.name;
     ensure_sequence(g, seq, quiet);
@@ -210,7 +210,7 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
       g.scene = "room";
       g.profile = p;
       g.seed = 1;
-      g.duration_s = duration;
+      g.duration_ns = twist::s_to_ns(duration);
       g.peak_rate_rad_s = w;
       g.noise = "realistic";
       std::ostringstream name;
@@ -283,7 +283,7 @@ int speed(const fs::path& out, int repeats, bool quiet) {
     g.scene = "room";
     g.profile = "lissajous";
     g.seed = 1;
-    g.duration_s = 1.0;
+    g.duration_ns = 1'000'000'000;
     g.noise = "realistic";
     const fs::path seq = out / "seqs" / ("speed" + std::to_string(k));
     fs::remove_all(seq);
@@ -291,7 +291,7 @@ int speed(const fs::path& out, int repeats, bool quiet) {
     fps.push_back(s.frames / s.render_s);
     const auto ro = sim::RadarSimOptions::realistic();
     rays.push_back(static_cast<double>(ro.rays) * s.scans / std::max(s.radar_s, 1e-9));
-    gen_rtf.push_back(g.duration_s / s.wall_s);
+    gen_rtf.push_back(g.duration_ns / 1e9 / s.wall_s);
     est::EstimatorOptions o;
     o.progress = false;
     const auto e = est::run_estimator(seq, out / "est" / ("speed" + std::to_string(k)), o);

@@ -46,6 +46,8 @@ int take_unit(std::string& s) {
 
 }  // namespace
 
+__extension__ typedef __int128 Wide;  // 30 decimal digits and a unit's power of ten
+
 // Exact decimal arithmetic: "0.03s" is 30000000 ns, never a rounded product of doubles.
 bool parse_time_ns(const std::string& text, TimeNs& out) {
   std::string s = text;
@@ -53,7 +55,7 @@ bool parse_time_ns(const std::string& text, TimeNs& out) {
   std::size_t i = 0;
   bool neg = false;
   if (i < s.size() && (s[i] == '-' || s[i] == '+')) neg = s[i++] == '-';
-  __int128 m = 0;
+  Wide m = 0;
   int digits = 0, exp10 = unit;
   bool frac = false;
   for (; i < s.size(); ++i) {
@@ -84,9 +86,9 @@ bool parse_time_ns(const std::string& text, TimeNs& out) {
   }
   for (; exp10 > 0; --exp10) {
     m *= 10;
-    if (m > static_cast<__int128>(std::numeric_limits<TimeNs>::max())) return false;
+    if (m > static_cast<Wide>(std::numeric_limits<TimeNs>::max())) return false;
   }
-  if (m > static_cast<__int128>(std::numeric_limits<TimeNs>::max())) return false;
+  if (m > static_cast<Wide>(std::numeric_limits<TimeNs>::max())) return false;
   out = static_cast<TimeNs>(neg ? -m : m);
   return true;
 }
@@ -129,14 +131,24 @@ bool Check::ok(double v) const {
   return true;
 }
 
+namespace {
+
+// A bound as people write it: 100000, not 1e+05.
+std::string bound_text(double v) {
+  if (v == std::floor(v) && std::abs(v) < 1e15) return number_text(static_cast<std::int64_t>(v));
+  return number_text(v);
+}
+
+}  // namespace
+
 std::string Check::text() const {
   const bool has_lo = lo > -std::numeric_limits<double>::infinity();
   const bool has_hi = hi < std::numeric_limits<double>::infinity();
   if (has_lo && has_hi)
-    return std::string("must be in ") + (lo_open ? "(" : "[") + number_text(lo) + ", " + number_text(hi) +
+    return std::string("must be in ") + (lo_open ? "(" : "[") + bound_text(lo) + ", " + bound_text(hi) +
            (hi_open ? ")" : "]");
-  if (has_lo) return std::string("must be ") + (lo_open ? "> " : ">= ") + number_text(lo);
-  if (has_hi) return std::string("must be ") + (hi_open ? "< " : "<= ") + number_text(hi);
+  if (has_lo) return std::string("must be ") + (lo_open ? "> " : ">= ") + bound_text(lo);
+  if (has_hi) return std::string("must be ") + (hi_open ? "< " : "<= ") + bound_text(hi);
   return "must be finite";
 }
 

@@ -39,11 +39,12 @@ int main(int argc, char** argv) {
   CLI::App app{"twist-gen: synthetic radar + event-camera sequences from a MuJoCo flight"};
   twist::gen::GenOptions o;
   std::string out, config, manifest, shard = "0/1";
-  bool list = false, quiet = false;
+  bool list = false, quiet = false, print_config = false;
+  double duration_s = 2.0;
   app.add_option("--scene", o.scene, "scene (see --list)")->capture_default_str();
   app.add_option("--scene-dir", o.scene_dir, "folder of the MJCF scenes");
   app.add_option("--profile", o.profile, "trajectory profile (see --list)")->capture_default_str();
-  app.add_option("--duration", o.duration_s, "seconds")->capture_default_str();
+  app.add_option("--duration", duration_s, "seconds")->capture_default_str();
   app.add_option("--seed", o.seed, "seed of trajectory and noise")->capture_default_str();
   app.add_option("--peak-rate", o.peak_rate_rad_s, "peak angular speed (rad/s) of flip, spin, lissajous, random");
   app.add_option("--noise", o.noise, "none | realistic")->capture_default_str();
@@ -54,9 +55,12 @@ int main(int argc, char** argv) {
   app.add_option("--manifest", manifest, "YAML list of sequences to generate (batch mode)");
   app.add_option("--shard", shard, "I/N: generate the I-th of N shares of the manifest (0 <= I < N)")->capture_default_str();
   app.add_flag("--list", list, "list scenes and profiles");
+  app.add_flag("--print-config", print_config,
+               "print the full configuration (defaults, --config, then the options given), with comments, and exit");
   app.add_flag("-q,--quiet", quiet, "no progress bar");
   CLI11_PARSE(app, argc, argv);
   if (app.count("--preview") && o.preview_frames == 0) o.preview_frames = 4;
+  o.duration_ns = twist::s_to_ns(duration_s);
   try {
     if (list) {
       std::cout << "scenes:";
@@ -76,11 +80,15 @@ int main(int argc, char** argv) {
         if (key == "--scene") o.scene = given.scene;
         if (key == "--scene-dir") o.scene_dir = given.scene_dir;
         if (key == "--profile") o.profile = given.profile;
-        if (key == "--duration") o.duration_s = given.duration_s;
+        if (key == "--duration") o.duration_ns = given.duration_ns;
         if (key == "--seed") o.seed = given.seed;
         if (key == "--peak-rate") o.peak_rate_rad_s = given.peak_rate_rad_s;
         if (key == "--noise") o.noise = given.noise;
       }
+    }
+    if (print_config) {
+      o.print(std::cout);
+      return 0;
     }
     if (!manifest.empty()) {
       const auto slash = shard.find('/');

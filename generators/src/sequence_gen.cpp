@@ -15,6 +15,7 @@
 #include "twist/error.h"
 #include "twist/gen/trajectories.h"
 #include "twist/io/events.h"
+#include "twist/io/options.h"
 #include "twist/io/sequence.h"
 #include "twist/sim/imu.h"
 #include "twist/sim/renderer.h"
@@ -34,38 +35,6 @@ YAML::Node load_yaml(const fs::path& file) {
   } catch (const YAML::ParserException& e) {
     throw InputError(file.string(), e.mark.line + 1, "YAML syntax error: " + e.msg);
   }
-}
-
-std::string yaml_text(const YAML::Node& n) {
-  YAML::Emitter e;
-  e << n;
-  return e.c_str();
-}
-
-sim::EventConverterOptions event_options(const GenOptions& o) {
-  sim::EventConverterOptions e = o.event_converter_yaml.empty()
-                                     ? (o.noise == "realistic" ? sim::EventConverterOptions::realistic()
-                                                               : sim::EventConverterOptions::none())
-                                     : sim::EventConverterOptions::from_yaml(YAML::Load(o.event_converter_yaml), "config event_converter");
-  e.seed = o.seed;
-  return e;
-}
-
-sim::RadarSimOptions radar_options(const GenOptions& o) {
-  sim::RadarSimOptions r = o.radar_sim_yaml.empty()
-                               ? (o.noise == "realistic" ? sim::RadarSimOptions::realistic() : sim::RadarSimOptions::none())
-                               : sim::RadarSimOptions::from_yaml_string(o.radar_sim_yaml, "config radar_sim");
-  r.seed = o.seed;
-  r.threads = 0;  // both cores; the scan does not depend on the thread count
-  return r;
-}
-
-sim::ImuOptions imu_options(const GenOptions& o) {
-  sim::ImuOptions i = o.imu_yaml.empty() ? (o.noise == "realistic" ? sim::ImuOptions::realistic() : sim::ImuOptions::none())
-                                         : sim::ImuOptions::from_yaml(YAML::Load(o.imu_yaml), "config imu");
-  i.enabled = o.imu;
-  i.seed = o.seed;
-  return i;
 }
 
 // Preview images: the rendered frame, the events of the next 10 ms over it, radar points.
@@ -163,42 +132,104 @@ Pose scene_start(const std::string& scene_dir, const std::string& scene, const s
   }
 }
 
-GenOptions GenOptions::from_yaml_file(const fs::path& file, GenOptions o) {
-  const YAML::Node root = load_yaml(file);
-  if (!root || root.IsNull()) return o;
-  if (!root.IsMap()) throw InputError(file.string(), 1, "expected a YAML map");
-  for (auto it = root.begin(); it != root.end(); ++it) {
-    const std::string k = it->first.as<std::string>();
-    const YAML::Node v = it->second;
-    try {
-      if (k == "scene") o.scene = v.as<std::string>();
-      else if (k == "scene_dir") o.scene_dir = v.as<std::string>();
-      else if (k == "profile") o.profile = v.as<std::string>();
-      else if (k == "duration") o.duration_s = v.as<double>();
-      else if (k == "seed") o.seed = v.as<std::uint64_t>();
-      else if (k == "peak_rate") o.peak_rate_rad_s = v.as<double>();
-      else if (k == "noise") o.noise = v.as<std::string>();
-      else if (k == "events") o.events = v.as<bool>();
-      else if (k == "radar") o.radar = v.as<bool>();
-      else if (k == "imu") o.imu = v.as<bool>();
-      else if (k == "preview_frames") o.preview_frames = v.as<int>();
-      else if (k == "sampling") o.sampling = sim::AdaptiveSamplingOptions::from_yaml(v, file.string() + " sampling");
-      else if (k == "event_converter") o.event_converter_yaml = yaml_text(v);
-      else if (k == "radar_sim") o.radar_sim_yaml = yaml_text(v);
-      else if (k == "imu_model") o.imu_yaml = yaml_text(v);
-      else throw InputError(file.string(), it->first.Mark().line + 1, "unknown key '" + k + "'");
-    } catch (const YAML::Exception& ex) {
-      throw InputError(file.string(), v.Mark().line + 1, "bad value for '" + k + "': " + ex.msg);
-    }
+sim::EventConverterOptions event_options(const GenOptions& o) {
+  sim::EventConverterOptions e = o.event_converter ? *o.event_converter
+                                 : o.noise == "realistic" ? sim::EventConverterOptions::realistic()
+                                                          : sim::EventConverterOptions::none();
+  e.seed = o.seed;
+  return e;
+}
+
+sim::RadarSimOptions radar_options(const GenOptions& o) {
+  sim::RadarSimOptions r = o.radar_sim ? *o.radar_sim
+                           : o.noise == "realistic" ? sim::RadarSimOptions::realistic()
+                                                    : sim::RadarSimOptions::none();
+  r.seed = o.seed;
+  r.threads = 0;  // both cores; the scan does not depend on the thread count
+  return r;
+}
+
+sim::ImuOptions imu_options(const GenOptions& o) {
+  sim::ImuOptions i = o.imu_model ? *o.imu_model
+                      : o.noise == "realistic" ? sim::ImuOptions::realistic()
+                                               : sim::ImuOptions::none();
+  i.enabled = o.imu;
+  i.seed = o.seed;
+  return i;
+}
+
+namespace {
+
+// Writes a section's own YAML (block lines or a flow map) under its key.
+void print_block(std::ostream& os, const std::string& text, int indent) {
+  const std::string pad(static_cast<std::size_t>(indent), ' ');
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) os << pad << line << "\n";
+}
+
+// The flow map of a part's options as block lines (its own parsers read either).
+std::string block_of_flow(const std::string& flow) {
+  const YAML::Node n = YAML::Load(flow);
+  std::string out;
+  for (const auto& kv : n) {
+    YAML::Emitter e;
+    e << YAML::Flow << kv.second;
+    out += kv.first.Scalar() + ": " + e.c_str() + "\n";
   }
+  return out;
+}
+
+}  // namespace
+
+const io::Fields<GenOptions>& GenOptions::fields() {
+  using S = GenOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("scene", &S::scene, "", "MJCF scene name in scene_dir")
+      .value("scene_dir", &S::scene_dir, "", "scenes folder; empty: those of this source tree")
+      .value("profile", &S::profile, "", "trajectory profile")
+      .time("duration_ns", &S::duration_ns, "length of the sequence", io::gt(0))
+      .renamed("duration", "use duration_ns (nanoseconds, or e.g. 2s)")
+      .value("seed", &S::seed, "", "one seed drives trajectory, events, radar and IMU")
+      .value("peak_rate", &S::peak_rate_rad_s, "rad/s", "agile profiles: peak |w_B| (0: profile default)", io::ge(0))
+      .value("noise", &S::noise, "", "presets of events, radar and IMU: none or realistic")
+      .rule("noise", [](const S& o) { return o.noise == "none" || o.noise == "realistic"; }, "must be none or realistic")
+      .value("events", &S::events, "", "render and write events.h5")
+      .value("radar", &S::radar, "", "ray-cast and write radar.csv")
+      .value("imu", &S::imu, "", "write imu.csv")
+      .value("preview_frames", &S::preview_frames, "", "PNGs of frames, events and radar points (0: none)", io::ge(0))
+      .section("sampling", &S::sampling, sim::AdaptiveSamplingOptions::fields(), "frame times from the predicted flow")
+      .custom("event_converter", "frames to events (replaces the noise preset)",
+              [](const YAML::Node& n, S& o, const std::string& file, const std::string&) {
+                o.event_converter = sim::EventConverterOptions::from_yaml(n, file);
+              },
+              [](std::ostream& os, const S& o, int indent) { print_block(os, sim::to_yaml(event_options(o)), indent); })
+      .custom("radar_sim", "radar ray casting (replaces the noise preset)",
+              [](const YAML::Node& n, S& o, const std::string& file, const std::string&) {
+                YAML::Emitter e;
+                e << n;
+                o.radar_sim = sim::RadarSimOptions::from_yaml_string(e.c_str(), file + " radar_sim");
+              },
+              [](std::ostream& os, const S& o, int indent) { print_block(os, radar_options(o).to_yaml(), indent); })
+      .custom("imu_model", "IMU noise model (replaces the noise preset)",
+              [](const YAML::Node& n, S& o, const std::string& file, const std::string&) {
+                o.imu_model = sim::ImuOptions::from_yaml(n, file);
+              },
+              [](std::ostream& os, const S& o, int indent) {
+                print_block(os, block_of_flow(imu_options(o).to_yaml()), indent);
+              });
+  return f;
+}
+
+GenOptions GenOptions::from_yaml_file(const fs::path& file, GenOptions o) {
+  io::read_options_file(fields(), file, o);
   return o;
 }
 
 void GenOptions::print(std::ostream& os) const {
-  os << "scene: " << scene << "\nscene_dir: " << (scene_dir.empty() ? default_scene_dir() : scene_dir)
-     << "\nprofile: " << profile << "\nduration: " << duration_s << "\nseed: " << seed
-     << "\npeak_rate: " << peak_rate_rad_s << "\nnoise: " << noise << "\nevents: " << events << "\nradar: " << radar
-     << "\nimu: " << imu << "\npreview_frames: " << preview_frames << "\nsampling:\n" << sim::to_yaml(sampling) << "\n";
+  GenOptions o = *this;
+  if (o.scene_dir.empty()) o.scene_dir = default_scene_dir();
+  fields().print(os, o);
 }
 
 void GenSummary::print(std::ostream& os) const {
@@ -214,11 +245,11 @@ void GenSummary::print(std::ostream& os) const {
 GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const std::function<void(double)>& progress) {
   const auto wall0 = Clock::now();
   if (o.noise != "none" && o.noise != "realistic") throw std::invalid_argument("noise must be 'none' or 'realistic', not '" + o.noise + "'");
-  if (!(o.duration_s > 0)) throw std::invalid_argument("duration must be positive");
+  if (!(o.duration_ns > 0)) throw std::invalid_argument("duration must be positive");
   if (!o.events && !o.radar) throw std::invalid_argument("nothing to simulate: events and radar both off");
   GenSummary sum;
   const std::string scene_dir = o.scene_dir.empty() ? default_scene_dir() : o.scene_dir;
-  const TimeNs duration = s_to_ns(o.duration_s);
+  const TimeNs duration = o.duration_ns;
 
   // --- the world, flying the trajectory ---
   sim::WorldOptions wo;
@@ -227,7 +258,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
   wo.imu = imu_options(o);
   TrajectoryOptions to;
   to.profile = o.profile;
-  to.duration_s = o.duration_s;
+  to.duration_s = o.duration_ns / 1e9;
   to.seed = o.seed;
   to.peak_rate_rad_s = o.peak_rate_rad_s;
   to.start = scene_start(scene_dir, o.scene, o.profile);
@@ -379,7 +410,7 @@ Manifest read_manifest(const fs::path& file, const GenOptions& base) {
         if (k == "name") me.name = v.as<std::string>();
         else if (k == "scene") me.options.scene = v.as<std::string>();
         else if (k == "profile") me.options.profile = v.as<std::string>();
-        else if (k == "duration") me.options.duration_s = v.as<double>();
+        else if (k == "duration") me.options.duration_ns = s_to_ns(v.as<double>());  // s, as on the command line
         else if (k == "seed") me.options.seed = v.as<std::uint64_t>();
         else if (k == "peak_rate") me.options.peak_rate_rad_s = v.as<double>();
         else if (k == "noise") me.options.noise = v.as<std::string>();

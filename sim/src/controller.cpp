@@ -1,28 +1,24 @@
 #include "twist/sim/controller.h"
 
-#include "yaml_fields.h"
+#include "twist/io/options.h"
 
 namespace twist::sim {
 
-ControllerOptions ControllerOptions::from_yaml(const YAML::Node& n, const std::string& file) {
-  ControllerOptions o;
-  if (!n) return o;
-  detail::YamlFields y(file);
-  y.allow(n, "controller", {"position_wn", "position_zeta", "attitude_wn", "attitude_zeta"});
-  y.get(n, "position_wn", "controller", &o.position_wn);
-  y.get(n, "position_zeta", "controller", &o.position_zeta);
-  y.get(n, "attitude_wn", "controller", &o.attitude_wn);
-  y.get(n, "attitude_zeta", "controller", &o.attitude_zeta);
-  if (o.position_wn < 0 || o.position_zeta < 0 || o.attitude_wn < 0 || o.attitude_zeta < 0)
-    y.fail(n, "controller gains must be >= 0");
-  return o;
+const io::Fields<ControllerOptions>& ControllerOptions::fields() {
+  using S = ControllerOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("position_wn", &S::position_wn, "rad/s", "natural frequency of the position error", io::ge(0))
+      .value("position_zeta", &S::position_zeta, "", "damping ratio of the position error", io::ge(0))
+      .value("attitude_wn", &S::attitude_wn, "rad/s", "natural frequency of the attitude error", io::ge(0))
+      .value("attitude_zeta", &S::attitude_zeta, "", "damping ratio of the attitude error", io::ge(0));
+  return f;
 }
 
-std::string ControllerOptions::to_yaml() const {
-  using detail::num;
-  return "{position_wn: " + num(position_wn) + ", position_zeta: " + num(position_zeta) +
-         ", attitude_wn: " + num(attitude_wn) + ", attitude_zeta: " + num(attitude_zeta) + "}";
+ControllerOptions ControllerOptions::from_yaml(const YAML::Node& n, const std::string& file, const std::string& path) {
+  return io::read_options(fields(), n, file, path);
 }
+
+std::string ControllerOptions::to_yaml() const { return fields().flow(*this); }
 
 namespace {
 Vec3 vee(const Mat3& S) { return Vec3(S(2, 1), S(0, 2), S(1, 0)); }

@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "twist/error.h"
-#include "yaml_fields.h"
+#include "twist/io/options.h"
 #include "twist/est/camera.h"
 
 namespace twist::sim {
@@ -143,60 +143,26 @@ double max_flow(const FlowField& flow) {
   return std::sqrt(m2);
 }
 
-namespace {
-
-using detail::Problem;
-
-Problem check(const AdaptiveSamplingOptions& o) {
-  if (!(std::isfinite(o.lambda_px) && o.lambda_px > 0)) {
-    return {"lambda_px", "must be finite and > 0, got " + std::to_string(o.lambda_px)};
-  }
-  if (o.dt_min_ns <= 0) return {"dt_min_ns", "must be > 0, got " + std::to_string(o.dt_min_ns)};
-  if (o.dt_max_ns < o.dt_min_ns) {
-    return {"dt_max_ns", "must be >= dt_min_ns (" + std::to_string(o.dt_min_ns) + "), got " +
-                             std::to_string(o.dt_max_ns)};
-  }
-  return {};
+const io::Fields<AdaptiveSamplingOptions>& AdaptiveSamplingOptions::fields() {
+  using S = AdaptiveSamplingOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("lambda_px", &S::lambda_px, "px", "largest predicted displacement between frames (ESIM: 0.5)", io::gt(0))
+      .time("dt_min_ns", &S::dt_min_ns, "shortest interval: bounds the cost of a flow spike", io::gt(0))
+      .time("dt_max_ns", &S::dt_max_ns, "longest interval: still samples slow light changes")
+      .rule("dt_max_ns", [](const S& o) { return o.dt_max_ns >= o.dt_min_ns; }, "must be >= dt_min_ns");
+  return f;
 }
 
-}  // namespace
+void validate(const AdaptiveSamplingOptions& o) { io::check_options(AdaptiveSamplingOptions::fields(), o, "sampling"); }
 
-void validate(const AdaptiveSamplingOptions& o) {
-  const Problem p = check(o);
-  if (!p.field.empty()) throw InputError("adaptive sampling options", p.field, p.what);
-}
-
-AdaptiveSamplingOptions AdaptiveSamplingOptions::from_yaml(const YAML::Node& node,
-                                                           const std::string& source) {
-  AdaptiveSamplingOptions o;
-  if (!node || node.IsNull()) return o;
-  if (!node.IsMap()) throw InputError(source, node.Mark().line + 1, "expected a map of options");
-  detail::KeyLines lines;  // for errors found after reading
-  for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node& v = kv.second;
-    lines.emplace_back(key, kv.first.Mark().line + 1);
-    if (key == "lambda_px") {
-      o.lambda_px = detail::read_field<double>(v, key, source);
-    } else if (key == "dt_min_ns") {
-      o.dt_min_ns = detail::read_field<TimeNs>(v, key, source);
-    } else if (key == "dt_max_ns") {
-      o.dt_max_ns = detail::read_field<TimeNs>(v, key, source);
-    } else {
-      throw InputError(source, kv.first.Mark().line + 1,
-                       "unknown key '" + key + "' (expected lambda_px, dt_min_ns, dt_max_ns)");
-    }
-  }
-  detail::throw_if(check(o), source, node, lines);
-  return o;
+AdaptiveSamplingOptions AdaptiveSamplingOptions::from_yaml(const YAML::Node& node, const std::string& source,
+                                                           const std::string& path) {
+  return io::read_options(fields(), node, source, path);
 }
 
 std::string to_yaml(const AdaptiveSamplingOptions& o) {
   std::ostringstream s;
-  s.precision(17);
-  s << "lambda_px: " << o.lambda_px << "\n"
-    << "dt_min_ns: " << o.dt_min_ns << "\n"
-    << "dt_max_ns: " << o.dt_max_ns << "\n";
+  AdaptiveSamplingOptions::fields().print(s, o);
   return s.str();
 }
 

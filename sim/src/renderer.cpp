@@ -12,7 +12,7 @@
 
 #include "twist/sim/mujoco_util.h"
 #include "twist/sim/world.h"
-#include "yaml_fields.h"
+#include "twist/io/options.h"
 
 namespace twist::sim {
 namespace {
@@ -81,24 +81,22 @@ struct Renderer::Egl {
   EGLContext ctx = EGL_NO_CONTEXT;
 };
 
-RendererOptions RendererOptions::from_yaml(const YAML::Node& n, const std::string& file) {
-  RendererOptions o;
-  if (!n) return o;
-  detail::YamlFields y(file);
-  y.allow(n, "renderer", {"shadows", "reflections", "skybox", "keep_rgb", "trilinear"});
-  y.get(n, "shadows", "renderer", &o.shadows);
-  y.get(n, "reflections", "renderer", &o.reflections);
-  y.get(n, "skybox", "renderer", &o.skybox);
-  y.get(n, "keep_rgb", "renderer", &o.keep_rgb);
-  y.get(n, "trilinear", "renderer", &o.trilinear);
-  return o;
+const io::Fields<RendererOptions>& RendererOptions::fields() {
+  using S = RendererOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("shadows", &S::shadows, "", "shadow map (size: the model's <quality shadowsize>)")
+      .value("reflections", &S::reflections, "", "reflective materials")
+      .value("skybox", &S::skybox, "", "the scene's skybox texture, if any")
+      .value("keep_rgb", &S::keep_rgb, "", "also return the 8-bit sRGB image")
+      .value("trilinear", &S::trilinear, "", "trilinear mip filtering (no intensity jumps between levels)");
+  return f;
 }
 
-std::string RendererOptions::to_yaml() const {
-  auto b = [](bool v) { return v ? "true" : "false"; };
-  return std::string("{shadows: ") + b(shadows) + ", reflections: " + b(reflections) + ", skybox: " + b(skybox) +
-         ", keep_rgb: " + b(keep_rgb) + ", trilinear: " + b(trilinear) + "}";
+RendererOptions RendererOptions::from_yaml(const YAML::Node& n, const std::string& file, const std::string& path) {
+  return io::read_options(fields(), n, file, path);
 }
+
+std::string RendererOptions::to_yaml() const { return fields().flow(*this); }
 
 Renderer::Renderer(const World& w, const RendererOptions& o)
     : Renderer(w.model(), w.options().camera.width, w.options().camera.height, o) {}

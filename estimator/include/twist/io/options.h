@@ -193,6 +193,19 @@ class Fields {
   Fields& section(const char* key, const Fields<S>& table, const char* comment) {
     return nest<S>(key, table, comment, [](S& s) -> S& { return s; }, [](const S& s) -> const S& { return s; });
   }
+  // A section with its own reader and printer (for options that keep a parser of their own);
+  // print writes the section's lines at the indent it is given.
+  Fields& custom(const char* key, const char* comment,
+                 std::function<void(const YAML::Node&, S&, const std::string&, const std::string&)> read,
+                 std::function<void(std::ostream&, const S&, int)> print) {
+    Field f = make(key, "", comment);
+    f.read = std::move(read);
+    f.print = std::move(print);
+    f.nested = [](const S&, const std::string&) { return std::string(); };
+    f.flow = [](const S&) { return std::string("{}"); };
+    fields_.push_back(std::move(f));
+    return *this;
+  }
   // A check across fields, reported at `key` (e.g. min <= max).
   Fields& rule(const char* key, std::function<bool(const S&)> ok, std::string problem) {
     rules_.push_back({key, std::move(ok), std::move(problem)});
@@ -245,6 +258,15 @@ class Fields {
       }
     }
   }
+  // The same on one line, as a YAML flow map: {key: value, section: {...}}.
+  std::string flow(const S& s) const {
+    std::string out = "{";
+    for (const auto& f : fields_) {
+      out += (out.size() > 1 ? ", " : "") + f.key + ": ";
+      out += f.nested ? f.flow(s) : f.text(s);
+    }
+    return out + "}";
+  }
   std::vector<std::string> keys() const {
     std::vector<std::string> k;
     for (const auto& f : fields_) k.push_back(f.key);
@@ -259,6 +281,7 @@ class Fields {
     std::function<std::string(const S&)> text;
     std::function<std::string(const S&, const std::string&)> nested;  // set for sections
     std::function<void(std::ostream&, const S&, int)> print;         // sections
+    std::function<std::string(const S&)> flow;                        // sections
   };
   struct Rule {
     std::string key;
@@ -282,6 +305,7 @@ class Fields {
     };
     f.nested = [t, cget](const S& s, const std::string& path) { return t->problem(cget(s), path); };
     f.print = [t, cget](std::ostream& os, const S& s, int indent) { t->print(os, cget(s), indent); };
+    f.flow = [t, cget](const S& s) { return t->flow(cget(s)); };
     fields_.push_back(std::move(f));
     return *this;
   }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -14,13 +15,18 @@
 #include "twist/sim/radar_sim.h"
 #include "twist/sim/world.h"
 
+namespace twist::io {
+template <class S>
+class Fields;
+}
+
 namespace twist::gen {
 
 struct GenOptions {
   std::string scene = "room";         // MJCF scene name in scene_dir
   std::string scene_dir;              // empty: the scenes of this source tree
   std::string profile = "flip";       // trajectory profile (see trajectories.h)
-  double duration_s = 2.0;            // s
+  TimeNs duration_ns = 2'000'000'000; // length of the sequence
   std::uint64_t seed = 1;             // one seed drives trajectory, events, radar and IMU
   double peak_rate_rad_s = 0.0;       // agile profiles: peak |w_B| (0: profile default)
   std::string noise = "none";         // "none" or "realistic": presets of events, radar and IMU
@@ -30,13 +36,22 @@ struct GenOptions {
   int preview_frames = 0;             // PNGs of frames, event frames and radar points (0: none)
   sim::AdaptiveSamplingOptions sampling;  // frame times from the predicted flow
   // Sections of a --config file that replace the `noise` presets (each with its own keys and
-  // `preset:`), kept as YAML text; empty: the preset.
-  std::string event_converter_yaml, radar_sim_yaml, imu_yaml;
+  // `preset:`), parsed when the file is read; empty: the preset.
+  std::optional<sim::EventConverterOptions> event_converter;
+  std::optional<sim::RadarSimOptions> radar_sim;
+  std::optional<sim::ImuOptions> imu_model;
 
-  // Keys as above, from a --config file; unknown keys are errors naming the file.
+  static const io::Fields<GenOptions>& fields();  // YAML keys, units, comments, checks
+  // The keys of a --config file read over `base`; InputError "file:line: key.path: problem".
   static GenOptions from_yaml_file(const std::filesystem::path& file, GenOptions base);
+  // The full configuration (presets resolved) with comments; from_yaml_file reads it back the same.
   void print(std::ostream& os) const;
 };
+
+// The options of each part that generate_sequence uses (presets resolved, the seed applied).
+sim::EventConverterOptions event_options(const GenOptions& o);
+sim::RadarSimOptions radar_options(const GenOptions& o);
+sim::ImuOptions imu_options(const GenOptions& o);
 
 struct GenSummary {
   std::size_t frames = 0, events = 0, scans = 0, detections = 0, gt_samples = 0, imu_samples = 0;

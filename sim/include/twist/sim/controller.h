@@ -11,6 +11,11 @@ namespace YAML {
 class Node;
 }
 
+namespace twist::io {
+template <class S>
+class Fields;
+}
+
 namespace twist::sim {
 
 // Gains are given as second-order error dynamics e'' + 2 zeta wn e' + wn^2 e = 0, scaled by
@@ -21,8 +26,11 @@ struct ControllerOptions {
   double attitude_wn = 30.0;     // rad/s, natural frequency of the attitude error
   double attitude_zeta = 1.0;    // damping ratio of the attitude error
 
-  static ControllerOptions from_yaml(const YAML::Node& n, const std::string& file = "<yaml>");  // missing keys keep defaults
-  std::string to_yaml() const;
+  static const io::Fields<ControllerOptions>& fields();  // YAML keys, units, comments, checks
+  // Missing keys keep their defaults; InputError "file:line: world.controller.key: problem".
+  static ControllerOptions from_yaml(const YAML::Node& n, const std::string& file = "<yaml>",
+                                     const std::string& path = "world.controller");
+  std::string to_yaml() const;  // one-line flow map, read back the same
 };
 
 // The rig's state as the controller sees it (MuJoCo free joint: qvel = (v_W, w_B)).

@@ -24,6 +24,11 @@ namespace twist::est {
 class UndistortionTable;
 }
 
+namespace twist::io {
+template <class S>
+class Fields;
+}
+
 namespace twist::sim {
 
 struct FlowField {
@@ -68,13 +73,14 @@ struct AdaptiveSamplingOptions {
   TimeNs dt_min_ns = 20'000;       // shortest interval (50 kHz): bounds the cost of a flow spike
   TimeNs dt_max_ns = 10'000'000;   // longest interval (100 Hz): still samples slow light changes
 
-  // Keys are the field names; unknown keys, wrong types and invalid values throw
-  // twist::InputError naming `source` and the line.
+  static const io::Fields<AdaptiveSamplingOptions>& fields();  // YAML keys, units, comments, checks
+  // Missing keys keep their defaults; InputError "source:line: sampling.key: problem".
   static AdaptiveSamplingOptions from_yaml(const YAML::Node& node,
-                                           const std::string& source = "adaptive sampling options");
+                                           const std::string& source = "adaptive sampling options",
+                                           const std::string& path = "sampling");
 };
 
-// Throws twist::InputError("adaptive sampling options", field, problem) on an invalid value.
+// Throws twist::InputError("options", "", "sampling.key: problem") on an invalid value.
 void validate(const AdaptiveSamplingOptions& options);
 std::string to_yaml(const AdaptiveSamplingOptions& options);
 std::ostream& operator<<(std::ostream& os, const AdaptiveSamplingOptions& options);

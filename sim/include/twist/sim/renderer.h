@@ -15,6 +15,11 @@ namespace YAML {
 class Node;
 }
 
+namespace twist::io {
+template <class S>
+class Fields;
+}
+
 namespace twist::sim {
 
 class World;
@@ -28,8 +33,11 @@ struct RendererOptions {
   // intensities change continuously (no spurious events); false picks the nearest level:
   // cheaper on llvmpipe, but brightness jumps where the level switches.
   bool trilinear = true;
-  static RendererOptions from_yaml(const YAML::Node& n, const std::string& file = "<yaml>");  // missing keys keep defaults
-  std::string to_yaml() const;
+  static const io::Fields<RendererOptions>& fields();  // YAML keys, units, comments, checks
+  // Missing keys keep their defaults; InputError "file:line: renderer.key: problem".
+  static RendererOptions from_yaml(const YAML::Node& n, const std::string& file = "<yaml>",
+                                   const std::string& path = "renderer");
+  std::string to_yaml() const;  // one-line flow map, read back the same
 };
 
 // One rendered image, rows top-down, pixel (0, 0) the top-left one.
