@@ -752,10 +752,11 @@ TEST(Smoother, OptionsValidateLoadAndPrint) {
   EXPECT_EQ(o.validate(), "");
   o.knot_spacing_ns = 0;
   o.window_knots = 2;
-  const std::string bad = o.validate();
-  EXPECT_NE(bad.find("knot_spacing_ns"), std::string::npos);
-  EXPECT_NE(bad.find("window_knots"), std::string::npos);
+  // The first problem, with its key path.
+  EXPECT_EQ(o.validate().rfind("smoother.knot_spacing_ns: must be in", 0), 0u) << o.validate();
   EXPECT_THROW(FixedLagSmoother{o}, std::invalid_argument);
+  o.knot_spacing_ns = SmootherOptions().knot_spacing_ns;
+  EXPECT_EQ(o.validate().rfind("smoother.window_knots: must be in", 0), 0u) << o.validate();
 
   SmootherOptions p;
   p.knot_spacing_ns = 25'000'000;
@@ -780,7 +781,7 @@ TEST(Smoother, OptionsValidateLoadAndPrint) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("knot_spacing"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("unknown option"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("smoother.knot_spacing: unknown key"), std::string::npos) << e.what();
   }
   EXPECT_THROW(SmootherOptions::from_yaml(YAML::Load("loss: tukey")), InputError);
   EXPECT_THROW(SmootherOptions::from_yaml(YAML::Load("window_knots: many")), InputError);

@@ -33,7 +33,7 @@ const io::Fields<SmootherOptions>& SmootherOptions::fields() {
       .value("tightly_coupled", &S::tightly_coupled, "", "Doppler and normal-flow residuals")
       .value("inverse_depth_init", &S::inverse_depth_init, "1/m", "when a patch's depth cannot be solved", gt(0))
       .value("inverse_depth_prior_sigma", &S::inverse_depth_prior_sigma, "1/m", "prior around the initial inverse depth; 0: none", ge(0))
-      .choice("loss", &S::loss, {{"none", SmootherLoss::kNone}, {"huber", SmootherLoss::kHuber}, {"cauchy", SmootherLoss::kCauchy}},
+      .choice("loss", &S::loss, loss_names(),
               "robust loss on the measurement residuals")
       .value("loss_scale", &S::loss_scale, "", "loss knee, in whitened residual units", gt(0))
       .time("max_gap_ns", &S::max_gap_ns, "a longer silence restarts the smoother")

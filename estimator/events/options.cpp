@@ -74,7 +74,7 @@ void PlaneFitOptions::validate() const { io::check_options(fields(), *this, "eve
 const io::Fields<AngularSolveOptions>& AngularSolveOptions::fields() {
   using S = AngularSolveOptions;
   static const io::Fields<S> f = io::Fields<S>()
-      .choice("loss", &S::loss, {{"none", Loss::kNone}, {"huber", Loss::kHuber}, {"cauchy", Loss::kCauchy}},
+      .choice("loss", &S::loss, loss_names(),
               "robust loss")
       .value("loss_scale", &S::loss_scale, "", "loss width in (robustly scaled) sigmas", gt(0))
       .value("robust_scale", &S::robust_scale, "", "MAD scale of the residuals")

@@ -1,4 +1,5 @@
 #include "twist/io/text.h"
+#include "twist/io/options.h"
 
 #include <charconv>
 #include <cmath>
@@ -129,9 +130,7 @@ void append_double(std::string& s, double v) {
     s += "nan";
     return;
   }
-  char buf[32];
-  auto [p, ec] = std::to_chars(buf, buf + sizeof(buf), v);
-  s.append(buf, p);
+  s += std::isinf(v) ? (v > 0 ? "inf" : "-inf") : number_text(v);
 }
 
 void append_int(std::string& s, std::int64_t v) {

@@ -12,6 +12,7 @@
 
 #include "twist/error.h"
 #include "twist/io/options.h"
+#include "twist/random.h"
 
 namespace twist::est {
 namespace {
@@ -19,16 +20,14 @@ namespace {
 using Eigen::ArrayXd;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// SplitMix64: a tiny, portable generator, so that a seed gives the same samples everywhere
-// (std:: distributions are implementation-defined).
+// SplitMix64 samples (twist/random.h), with an unbiased bounded draw.
 class Rng {
  public:
   explicit Rng(std::uint64_t seed) : s_(seed) {}
   std::uint64_t next() {
-    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
+    const std::uint64_t z = splitmix64(s_);
+    s_ += kSplitMix64Gamma;
+    return z;
   }
   // Uniform in [0, n): Lemire's multiply-shift on 32 bits with rejection, unbiased.
   int below(int n) {
@@ -663,7 +662,7 @@ const io::Fields<RadarEgoOptions>& RadarEgoOptions::fields() {
       .value("zero_velocity_chi2", &S::zero_velocity_chi2, "", "keep v = 0 inside this chi-square quantile", in(0, 1, "()"))
       .value("refit_iterations", &S::refit_iterations, "", "most IRLS steps on the final inliers", ge(1))
       .value("reclassify_passes", &S::reclassify_passes, "", "most regates with the refit v", ge(0))
-      .choice("loss", &S::loss, {{"none", RadarLoss::kNone}, {"huber", RadarLoss::kHuber}, {"cauchy", RadarLoss::kCauchy}},
+      .choice("loss", &S::loss, loss_names(),
               "robust loss of the refit")
       .value("loss_scale", &S::loss_scale, "", "loss knee in units of s_i", gt(0))
       .value("planar_when_flat", &S::planar_when_flat, "", "all z == 0: solve as a 2-D radar")

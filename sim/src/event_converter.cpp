@@ -20,12 +20,7 @@ namespace {
 const char* const kOptions = "event converter options";
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
+using detail::num;
 
 using detail::Problem;
 

@@ -14,6 +14,8 @@
 #include <variant>
 
 #include "twist/error.h"
+#include "twist/io/options.h"
+#include "twist/random.h"
 
 namespace twist::sim {
 namespace {
@@ -57,14 +59,9 @@ const Field kFields[] = {
     {"seed", &O::seed},
 };
 
-// splitmix64: a counter-based generator, so that a ray's jitter and noise depend on
+// splitmix64 as a counter-based generator, so that a ray's jitter and noise depend on
 // (seed, scan, ray) only, whatever thread handles the ray.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
+constexpr std::uint64_t mix(std::uint64_t x) { return splitmix64(x); }
 double unit_from(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
 
 // The random stream of one ray: uniforms in [0, 1) and standard normals (Marsaglia's polar
@@ -338,7 +335,6 @@ std::string RadarSimOptions::validate() const {
 
 std::string RadarSimOptions::to_yaml() const {
   std::ostringstream os;
-  os.precision(17);
   for (const Field& f : kFields) {
     os << f.name << ": ";
     std::visit(
@@ -346,14 +342,16 @@ std::string RadarSimOptions::to_yaml() const {
           using T = std::decay_t<decltype(this->*mp)>;
           if constexpr (std::is_same_v<T, bool>)
             os << (this->*mp ? "true" : "false");
+          else if constexpr (std::is_floating_point_v<T>)
+            os << io::number_text(this->*mp);
           else
             os << this->*mp;
         },
         f.member);
     os << "\n";
   }
-  os << "noise: {range: " << noise.range << ", azimuth: " << noise.azimuth
-     << ", elevation: " << noise.elevation << ", doppler: " << noise.doppler << "}\n";
+  os << "noise: {range: " << io::number_text(noise.range) << ", azimuth: " << io::number_text(noise.azimuth)
+     << ", elevation: " << io::number_text(noise.elevation) << ", doppler: " << io::number_text(noise.doppler) << "}\n";
   return os.str();
 }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "twist/error.h"
+#include "twist/io/options.h"
 #include "twist/types.h"
 
 namespace twist::sim::detail {
@@ -108,21 +109,9 @@ class YamlFields {
   std::string file_;
 };
 
-// Shortest round-trip text of a double, for printing options.
-inline std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  double back = 0;
-  for (int p = 1; p <= 17; ++p) {
-    std::ostringstream t;
-    t.precision(p);
-    t << v;
-    std::istringstream(t.str()) >> back;
-    if (back == v) return t.str();
-  }
-  return s.str();
-}
+// Shortest round-trip text of a double, for printing options (the toolkit's one helper).
+using io::number_text;
+inline std::string num(double v) { return number_text(v); }
 
 // A YAML double-quoted scalar (paths and names may hold ':' or '#').
 inline std::string quoted(const std::string& v) {

@@ -45,6 +45,7 @@
 
 #include "twist/est/camera.h"
 #include "twist/est/normal_flow.h"
+#include "twist/est/loss.h"
 #include "twist/types.h"
 
 namespace YAML {
@@ -77,7 +78,7 @@ Eigen::Matrix<double, 2, 3> motion_A(const Vec2& x);
 Eigen::Matrix<double, 2, 3> motion_B(const Vec2& x);
 
 struct AngularSolveOptions {
-  enum class Loss { kNone, kHuber, kCauchy };
+  using Loss = RobustLoss;
   Loss loss = Loss::kCauchy;         // robust loss: "none", "huber" or "cauchy"
   double loss_scale = 2.5;           // loss width in units of the (robustly scaled) sigma
   bool robust_scale = true;          // divide residuals by a MAD estimate of their spread

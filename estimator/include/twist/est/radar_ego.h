@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "twist/calibration.h"
+#include "twist/est/loss.h"
 #include "twist/types.h"
 
 namespace YAML {
@@ -29,7 +30,7 @@ class Fields;
 namespace twist::est {
 
 // Robust loss of the refit, on the normalised residual u = r_i / s_i.
-enum class RadarLoss { kNone, kHuber, kCauchy };
+using RadarLoss = RobustLoss;
 
 struct RadarEgoOptions {
   double inlier_sigma = 3.0;          // RANSAC inlier gate |r_i| <= inlier_sigma * s_i

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "twist/est/loss.h"
 #include "twist/types.h"
 
 namespace YAML {
@@ -88,7 +89,7 @@ struct NormalFlowPatchMeasurement {
 };
 
 enum class SmootherWeights { kCovariance, kFixed };
-enum class SmootherLoss { kNone, kHuber, kCauchy };
+using SmootherLoss = RobustLoss;
 
 struct SmootherOptions {
   TimeNs knot_spacing_ns = 20'000'000;   // dt of both splines; knot times are multiples of it

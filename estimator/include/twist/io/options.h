@@ -158,7 +158,7 @@ class Fields {
   }
   // One of a fixed set of names (an enum).
   template <class E>
-  Fields& choice(const char* key, E S::*m, std::initializer_list<std::pair<const char*, E>> names,
+  Fields& choice(const char* key, E S::*m, const std::vector<std::pair<const char*, E>>& names,
                  const char* comment) {
     std::vector<std::pair<std::string, E>> list(names.begin(), names.end());
     std::string all;
