@@ -91,14 +91,14 @@ TEST(IoSequenceYaml, MissingKeyNamesFileAndLine) {
   const auto dir = test::temp_dir("yaml_missing");
   const auto f = dir / "sequence.yaml";
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\ncamera:\n  width: 346\n  height: 260\n  fx: 1\n  fy: 1\n  cx: 0\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "4", "missing required key 'cy'");
+  expect_error([&] { io::read_sequence_info(f); }, f, "4", "camera.cy: missing required key 'cy'");
 }
 
 TEST(IoSequenceYaml, UnknownKeyIsAnError) {
   const auto dir = test::temp_dir("yaml_unknown");
   const auto f = dir / "sequence.yaml";
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\nraddars: []\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "3", "unknown key 'raddars'");
+  expect_error([&] { io::read_sequence_info(f); }, f, "3", "raddars: unknown key (known: camera, duration_ns, format, generator, imu, profile, radars, scene, seed)");
 }
 
 TEST(IoSequenceYaml, BadValues) {
@@ -107,11 +107,11 @@ TEST(IoSequenceYaml, BadValues) {
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\nradars:\n  - name: a\n    dims: 4\n    T_B_S: {q_xyzw: [0,0,0,1], t: [0,0,0]}\n");
   expect_error([&] { io::read_sequence_info(f); }, f, "5", "dims must be 2 or 3");
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\nradars:\n  - name: a\n    dims: 3\n    T_B_S: {q_xyzw: [0,0,1,1], t: [0,0,0]}\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "6", "not a unit quaternion");
+  expect_error([&] { io::read_sequence_info(f); }, f, "6", ".q_xyzw: not a unit quaternion");
   write_text(f, "format: twist-sequence/2\nduration_ns: 10\n");
   expect_error([&] { io::read_sequence_info(f); }, f, "1", "unsupported format");
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\ncamera: {width: 3, height: 2, fx: .nan, fy: 1, cx: 0, cy: 0, T_B_S: {q_xyzw: [0,0,0,1], t: [0,0,0]}}\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "3", "camera.fx is not finite");
+  expect_error([&] { io::read_sequence_info(f); }, f, "3", "camera.fx: is not finite, read .nan");
 }
 
 TEST(IoSequenceYaml, MissingFile) {

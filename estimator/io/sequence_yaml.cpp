@@ -6,56 +6,62 @@
 #include <set>
 
 #include "twist/error.h"
+#include "twist/io/options.h"
 #include "twist/io/sequence.h"
 #include "twist/io/text.h"
 
 namespace twist::io {
 namespace {
 
+// Errors in the options' form (twist/io/options.h): file:line: key.path: problem.
 struct Ctx {
   std::string file;
   [[noreturn]] void fail(const YAML::Node& n, const std::string& problem) const {
     const long line = n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
     throw InputError(file, line > 0 ? std::to_string(line) : std::string(), problem);
   }
+  // The key path of `key` under `where` (the root is "sequence.yaml").
+  static std::string path(const std::string& where, const std::string& key) {
+    return where == "sequence.yaml" ? key : where + "." + key;
+  }
   void check_keys(const YAML::Node& n, const std::string& where, const std::set<std::string>& allowed) const {
-    if (!n.IsMap()) fail(n, where + " must be a map");
+    if (!n.IsMap()) io::fail(file, n, where, "expected a map");
     for (auto it = n.begin(); it != n.end(); ++it) {
-      const std::string k = it->first.as<std::string>();
-      if (!allowed.count(k)) fail(it->first, "unknown key '" + k + "' in " + where);
+      const std::string k = it->first.Scalar();
+      if (!allowed.count(k))
+        io::fail(file, it->first, path(where, k), unknown_key_problem(k, {allowed.begin(), allowed.end()}, {}));
     }
   }
   YAML::Node req(const YAML::Node& n, const std::string& key, const std::string& where) const {
     YAML::Node c = n[key];
-    if (!c) fail(n, "missing required key '" + key + "' in " + where);
+    if (!c) io::fail(file, n, path(where, key), "missing required key '" + key + "'");
     return c;
   }
   template <class T>
   T as(const YAML::Node& n, const std::string& what) const {
-    try {
-      return n.as<T>();
-    } catch (const YAML::Exception&) {
-      fail(n, what + " has the wrong type");
-    }
+    T v{};
+    if (!Codec<T>::read(n, v)) io::fail(file, n, what, "expected " + Codec<T>::type() + ", read '" + node_text(n) + "'");
+    return v;
   }
   double num(const YAML::Node& n, const std::string& what) const {
     const double v = as<double>(n, what);
-    if (!std::isfinite(v)) fail(n, what + " is not finite");
+    if (!std::isfinite(v)) io::fail(file, n, what, "is not finite, read " + node_text(n));
     return v;
   }
   double positive(const YAML::Node& n, const std::string& what) const {
     const double v = num(n, what);
-    if (v <= 0) fail(n, what + " must be positive");
+    if (v <= 0) io::fail(file, n, what, "must be > 0, read " + node_text(n));
     return v;
   }
   double nonneg(const YAML::Node& n, const std::string& what) const {
     const double v = num(n, what);
-    if (v < 0) fail(n, what + " must not be negative");
+    if (v < 0) io::fail(file, n, what, "must be >= 0, read " + node_text(n));
     return v;
   }
   std::vector<double> vec(const YAML::Node& n, std::size_t size, const std::string& what) const {
-    if (!n.IsSequence()) fail(n, what + " must be a list");
-    if (size && n.size() != size) fail(n, what + " must have " + std::to_string(size) + " values");
+    if (!n.IsSequence() || (size && n.size() != size))
+      io::fail(file, n, what, "expected a list of " + (size ? std::to_string(size) + " " : std::string()) +
+                                  "numbers, read '" + node_text(n) + "'");
     std::vector<double> v;
     for (const auto& e : n) v.push_back(num(e, what));
     return v;
@@ -66,7 +72,8 @@ struct Ctx {
     const auto t = vec(req(n, "t", where), 3, where + ".t");
     Quat qq(q[3], q[0], q[1], q[2]);
     const double norm = qq.norm();
-    if (std::abs(norm - 1.0) > 1e-6) fail(n["q_xyzw"], where + ".q_xyzw is not a unit quaternion (norm " + std::to_string(norm) + ")");
+    if (std::abs(norm - 1.0) > 1e-6)
+      io::fail(file, n["q_xyzw"], where + ".q_xyzw", "not a unit quaternion (norm " + number_text(norm) + ")");
     qq.normalize();
     return {qq, Vec3(t[0], t[1], t[2])};
   }
