@@ -45,10 +45,15 @@
 
 #include "twist/est/camera.h"
 #include "twist/est/normal_flow.h"
+#include "twist/est/loss.h"
 #include "twist/types.h"
 
 namespace YAML {
 class Node;
+}
+namespace twist::io {
+template <class S>
+class Fields;
 }
 
 namespace twist::est {
@@ -73,7 +78,7 @@ Eigen::Matrix<double, 2, 3> motion_A(const Vec2& x);
 Eigen::Matrix<double, 2, 3> motion_B(const Vec2& x);
 
 struct AngularSolveOptions {
-  enum class Loss { kNone, kHuber, kCauchy };
+  using Loss = RobustLoss;
   Loss loss = Loss::kCauchy;         // robust loss: "none", "huber" or "cauchy"
   double loss_scale = 2.5;           // loss width in units of the (robustly scaled) sigma
   bool robust_scale = true;          // divide residuals by a MAD estimate of their spread
@@ -95,8 +100,11 @@ struct AngularSolveOptions {
   bool scale_covariance = true;      // scale the covariance by sigma0^2; false: trust cov_g
   int jackknife_blocks = 4;          // B: inflate it by a B x B spatial block jackknife; <= 1: off
 
-  static AngularSolveOptions from_yaml(const YAML::Node& node);
-  void print(std::ostream& os, int indent = 0) const;
+  static const io::Fields<AngularSolveOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: events.solver.key: problem".
+  static AngularSolveOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                          const std::string& path = "events.solver");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
   void validate() const;
 };
 

@@ -16,16 +16,21 @@
 #include <vector>
 
 #include "twist/calibration.h"
+#include "twist/est/loss.h"
 #include "twist/types.h"
 
 namespace YAML {
 class Node;
 }
+namespace twist::io {
+template <class S>
+class Fields;
+}
 
 namespace twist::est {
 
 // Robust loss of the refit, on the normalised residual u = r_i / s_i.
-enum class RadarLoss { kNone, kHuber, kCauchy };
+using RadarLoss = RobustLoss;
 
 struct RadarEgoOptions {
   double inlier_sigma = 3.0;          // RANSAC inlier gate |r_i| <= inlier_sigma * s_i
@@ -51,12 +56,12 @@ struct RadarEgoOptions {
   bool inflate_covariance = false;    // noise larger than calibrated (chi2 / dof > 1): scale all
                                       // s_i^2 by it, regate and refit until consistent
 
-  // Reads the keys present in `node` over the defaults; throws InputError("radar_ego options",
-  // key, problem) on an unknown key, a wrong type or a value out of range.
-  static RadarEgoOptions from_yaml(const YAML::Node& node);
-  // YAML that from_yaml reads back to the same options.
-  void print(std::ostream& os) const;
-  // Empty when usable, otherwise what is wrong.
+  static const io::Fields<RadarEgoOptions>& fields();  // YAML keys, units, comments, checks
+  // Reads the keys present over the defaults; InputError "file:line: radar.key: problem".
+  static RadarEgoOptions from_yaml(const YAML::Node& node, const std::string& file = "options",
+                                   const std::string& path = "radar");
+  void print(std::ostream& os, int indent = 0) const;  // YAML with comments, read back the same
+  // Empty when usable, otherwise what is wrong ("radar.key: problem").
   std::string validate() const;
 };
 
