@@ -8,11 +8,10 @@
 #include <opencv2/calib3d.hpp>
 #include <random>
 
+#include "twist/camera.h"
 #include "twist/error.h"
-#include "twist/est/camera.h"
 
 using namespace twist;
-using namespace twist::est;
 
 namespace {
 

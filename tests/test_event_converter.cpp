@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "twist/error.h"
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 #include "twist/sim/event_converter.h"
 #include "twist/sim/flow.h"
 
@@ -795,7 +795,7 @@ TEST(DistortionResampler, ReadsWhereTheForwardModelProjects) {
   }
   rs.apply(su.data(), du.data());
   rs.apply(sv.data(), dv.data());
-  const est::CameraModel cam(target);
+  const CameraModel cam(target);
   double worst = 0;
   for (int y = 0; y < 260; ++y) {
     for (int x = 0; x < 346; ++x) {

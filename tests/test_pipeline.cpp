@@ -9,8 +9,11 @@
 
 #include "test_util.h"
 #include "twist/error.h"
+#include "twist/est/event_frontend.h"
 #include "twist/est/pipeline.h"
+#include "twist/frames.h"
 #include "twist/io/sequence.h"
+#include "twist/kinematics.h"
 
 using namespace twist;
 using namespace twist::est;

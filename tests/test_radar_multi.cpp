@@ -11,6 +11,7 @@
 
 #include "twist/error.h"
 #include "twist/est/radar_multi.h"
+#include "twist/frames.h"
 
 using namespace twist;
 using namespace twist::est;
@@ -26,10 +27,7 @@ Pose mount(double yaw, double pitch, const Vec3& t) {
   return T;
 }
 
-// DESIGN section 1: v_S = R_BS^T (v_B + w_B x t_BS).
-Vec3 sensor_v(const Pose& T, const Vec3& v_B, const Vec3& w_B) {
-  return T.R().transpose() * (v_B + w_B.cross(T.t));
-}
+Vec3 sensor_v(const Pose& T, const Vec3& v_B, const Vec3& w_B) { return sensor_velocity(T.R(), T.t, v_B, w_B); }
 
 // Three radars not on one line (front, left corner, right rear), as on a car or a drone rig.
 std::vector<Pose> three_mounts() {

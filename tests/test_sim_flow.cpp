@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "twist/error.h"
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 #include "twist/sim/flow.h"
 
 namespace twist::sim {
@@ -128,8 +128,8 @@ TEST(SimFlow, DistortedFlowMatchesFiniteDifferencesOfTheDistortedProjection) {
     K.distortion.coeffs = std::string(model) == "radtan"
                               ? std::vector<double>{-0.25, 0.06, 8e-4, -4e-4}
                               : std::vector<double>{0.02, -0.01, 0.004, -0.001};
-    const est::CameraModel cam(K);
-    const est::UndistortionTable table(cam);
+    const CameraModel cam(K);
+    const UndistortionTable table(cam);
     std::vector<float> depth(static_cast<std::size_t>(K.width * K.height), 0.0f);
     for (int y = 0; y < K.height; ++y) {
       for (int x = 0; x < K.width; ++x) {

@@ -20,6 +20,7 @@
 #include "twist/est/pipeline.h"
 #include "twist/eval/metrics.h"
 #include "twist/eval/plot.h"
+#include "twist/frames.h"
 #include "twist/gen/sequence_gen.h"
 #include "twist/io/events.h"
 #include "twist/io/sequence.h"
@@ -383,7 +384,7 @@ int flowcheck(const fs::path& seq, const std::string& scene_dir, double seconds,
         int geom = -1;
         const double z = mj_ray(m, d, pnt, vec, nullptr, 1, -1, &geom);  // along (x, y, 1): z
         const double rho = z > 0 ? 1.0 / z : 0.0;
-        const Vec3 w_C = R_BC.transpose() * g.w_B, v_C = R_BC.transpose() * (g.v_B + g.w_B.cross(t_BC));
+        const Vec3 w_C = R_BC.transpose() * g.w_B, v_C = sensor_velocity(R_BC, t_BC, g.v_B, g.w_B);
         const Vec2 xdot = rho * est::motion_A(f.x) * v_C + est::motion_B(f.x) * w_C;
         rel.push_back(std::abs(f.g.dot(xdot) - 1.0));
       }

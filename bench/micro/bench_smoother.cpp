@@ -10,6 +10,7 @@
 #include <random>
 
 #include "twist/est/smoother.h"
+#include "twist/frames.h"
 
 using namespace twist;
 using namespace twist::est;
@@ -65,7 +66,7 @@ struct Feeder {
 
   void add_radar(FixedLagSmoother& s, int k) {
     const Pose& T = radars[k];
-    const Vec3 vS = T.R().transpose() * (v_true(tr) + w_true(tr).cross(T.t));
+    const Vec3 vS = sensor_velocity(T.R(), T.t, v_true(tr), w_true(tr));
     if (mode == kTightDoppler) {
       DopplerScanMeasurement d;
       d.t = tr;

@@ -1,11 +1,11 @@
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 
 #include <cmath>
 #include <sstream>
 
 #include "twist/error.h"
 
-namespace twist::est {
+namespace twist {
 
 namespace {
 
@@ -209,4 +209,4 @@ UndistortionTable::UndistortionTable(const CameraModel& camera)
   }
 }
 
-}  // namespace twist::est
+}  // namespace twist

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "twist/error.h"
+#include "twist/frames.h"
 
 namespace twist::est {
 
@@ -33,7 +34,8 @@ EventFrontEnd::EventFrontEnd(const CameraCalibration& camera, const EventFrontEn
       offset_ns_(camera.time_offset_ns),
       period_ns_(std::max<TimeNs>(1, s_to_ns(1.0 / options.output_rate_hz))),
       patches_x_((camera.width + options.patch_size_px - 1) / options.patch_size_px),
-      delay_ns_(s_to_ns(options.fit_delay_s)) {}
+      delay_ns_(s_to_ns(options.fit_delay_s)),
+      T_B_C_(camera.T_B_S) {}
 
 void EventFrontEnd::set_linear_velocity(TimeNs t, const Vec3& v_B) {
   if (!v_B.allFinite()) throw InputError("linear velocity", std::to_string(t), "not finite");
@@ -45,7 +47,7 @@ void EventFrontEnd::set_linear_velocity(TimeNs t, const Vec3& v_B) {
 Vec3 EventFrontEnd::camera_velocity(TimeNs t_body) const {
   if (!v_B_ || std::abs(ns_to_s(t_body - v_B_->first)) > opt_.velocity_timeout_s) return Vec3::Zero();
   const Vec3 w = w_B_ ? *w_B_ : Vec3::Zero();
-  return R_BC_.transpose() * (v_B_->second + w.cross(t_BC_));
+  return sensor_velocity(R_BC_, t_BC_, v_B_->second, w);
 }
 
 void EventFrontEnd::add_events(const Event* ev, std::size_t n) {

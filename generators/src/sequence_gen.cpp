@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "twist/error.h"
+#include "twist/frames.h"
 #include "twist/gen/trajectories.h"
 #include "twist/io/events.h"
 #include "twist/io/sequence.h"
@@ -283,7 +284,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     preview.frame(frame);
     // Next frame: no pixel should move more than lambda (the flow from depth and twist).
     const GroundTruthSample g = world.ground_truth();
-    const sim::SensorTwist c = sim::sensor_twist(g.v_B, g.w_B, K.T_B_S);
+    const SensorTwist c = sensor_twist(g.v_B, g.w_B, K.T_B_S);
     next_frame = t + sim::next_frame_interval(sim::max_flow(frame.depth.data(), K, c.v, c.w), o.sampling);
     sum.convert_s += since(t0);
   };
@@ -300,7 +301,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     if (t == ts) {
       t0 = Clock::now();
       const GroundTruthSample g = world.ground_truth();
-      const sim::SensorTwist st = sim::sensor_twist(g.v_B, g.w_B, T_B_R);
+      const SensorTwist st = sensor_twist(g.v_B, g.w_B, T_B_R);
       RadarScan s = radar->scan(world.model(), world.data(), t, world.radar_pose_W(0), st.v, st.w, world.rig_body_id(),
                                 world.body_velocity_fn());
       sum.detections += s.size();

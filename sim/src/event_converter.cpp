@@ -12,7 +12,7 @@
 
 #include "twist/error.h"
 #include "yaml_fields.h"
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 
 namespace twist::sim {
 namespace {
@@ -439,8 +439,8 @@ DistortionResampler::DistortionResampler(const CameraCalibration& source,
                      "the rendered camera must be a pinhole (distortion 'none'), got '" +
                          source.distortion.model + "'");
   }
-  const est::CameraModel src(source);  // validates size and focal lengths
-  const est::CameraModel dst(target);
+  const CameraModel src(source);  // validates size and focal lengths
+  const CameraModel dst(target);
   if (source.width < 2 || source.height < 2) {
     throw InputError("distortion resampler", "source", "needs at least 2x2 pixels to interpolate");
   }

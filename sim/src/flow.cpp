@@ -10,7 +10,7 @@
 
 #include "twist/error.h"
 #include "yaml_fields.h"
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 
 namespace twist::sim {
 namespace {
@@ -95,7 +95,7 @@ FlowField ground_truth_flow(const float* depth, const CameraCalibration& K, cons
   return out;
 }
 
-FlowField ground_truth_flow(const float* depth, const est::UndistortionTable& table,
+FlowField ground_truth_flow(const float* depth, const UndistortionTable& table,
                             const Vec3& v, const Vec3& w) {
   if (depth == nullptr) throw InputError("depth map", "", "null pointer");
   check_twist(v, w);

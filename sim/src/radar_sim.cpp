@@ -437,11 +437,6 @@ RadarSimOptions RadarSimOptions::from_yaml_file(const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // Free functions
 
-SensorTwist sensor_twist(const Vec3& v_B, const Vec3& w_B, const Pose& T_B_S) {
-  const Mat3 R_BS = T_B_S.R();
-  return {R_BS.transpose() * (v_B + w_B.cross(T_B_S.t)), R_BS.transpose() * w_B};
-}
-
 RadarCalibration radar_calibration(const RadarSimOptions& o, const std::string& name,
                                    const Pose& T_B_S, TimeNs time_offset_ns) {
   RadarCalibration c;

@@ -43,7 +43,7 @@
 #include <string>
 #include <vector>
 
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 #include "twist/est/normal_flow.h"
 #include "twist/types.h"
 

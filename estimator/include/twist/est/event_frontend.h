@@ -28,13 +28,15 @@
 
 #include <deque>
 #include <iosfwd>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "twist/calibration.h"
 #include "twist/est/angular_velocity.h"
-#include "twist/est/camera.h"
+#include "twist/est/measurements.h"
+#include "twist/camera.h"
 #include "twist/est/normal_flow.h"
 #include "twist/est/sae.h"
 #include "twist/types.h"
@@ -119,6 +121,17 @@ class EventFrontEnd {
   // Flows and events held for slices not yet solved (what the memory bound is about).
   std::size_t buffered() const;
 
+  // The smoother's measurements of this front-end's output.
+  // An estimate as a loosely coupled measurement: w_C = R_BC^T w_B on the camera's clock. Each
+  // flow enters solve_slices consecutive solves (a sliding window), so consecutive estimates
+  // share their data: the measurement carries one solve_slices-th of the estimate's information,
+  // cov_C = solve_slices R_BC^T cov_B R_BC.
+  AngularVelocityMeasurement angular_measurement(const VectorEstimate& estimate) const;
+  // Tightly coupled: the latest solve's inlier flows (flow_patches with its sigma0, at least 1)
+  // that no earlier call handed over; empty when there was no solve since the last call. Only
+  // the latest solve is seen, so call it after every output period of events at most.
+  std::vector<NormalFlowPatchMeasurement> take_flow_patches();
+
  private:
   struct Slice {
     TimeNs start = 0;
@@ -166,6 +179,19 @@ class EventFrontEnd {
   AngularSolveResult last_;
   std::vector<VectorEstimate> out_;
   EventFrontEndStats stats_;
+  Pose T_B_C_;  // the calibration's extrinsic, handed to the smoother as it is
+  std::uint64_t solves_handed_ = 0;  // take_flow_patches: solves seen and the newest flow handed
+  TimeNs flows_handed_until_ = std::numeric_limits<TimeNs>::min();
 };
+
+// The normal flows of one front-end solve as the smoother's patch measurements: n = g / |g|,
+// s = 1 / |g| and var(s) = sigma_scale^2 n^T cov_g n / |g|^4 (normalised coordinates), one per
+// patch index. Only flows stamped after `after` (those a previous solve's window did not hand
+// over already) and, with `inlier` (one flag per flow), the solve's inliers. sigma_scale is the
+// solve's a-posteriori sigma0: the plane fits' covariances alone are too confident.
+std::vector<NormalFlowPatchMeasurement> flow_patches(const std::vector<FlowMeasurement>& flows, const Pose& T_B_C,
+                                                     const std::vector<std::uint8_t>* inlier = nullptr,
+                                                     double sigma_scale = 1.0,
+                                                     TimeNs after = std::numeric_limits<TimeNs>::min());
 
 }  // namespace twist::est

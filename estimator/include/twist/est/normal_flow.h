@@ -18,7 +18,7 @@
 #include <optional>
 #include <string>
 
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 #include "twist/est/sae.h"
 #include "twist/types.h"
 

@@ -1,6 +1,10 @@
-// The whole estimator over one sequence: radar front-end per scan, event front-end on the
-// event stream, the fixed-lag smoother on both, in time order, with the outputs of DESIGN
-// section 4 (front_linear.csv, front_angular.csv, twist.csv, trajectory_tum.txt).
+// The whole estimator: radar front-end per scan, event front-end on the event stream, the
+// fixed-lag smoother on both, in time order, with the outputs of DESIGN section 4
+// (front_linear.csv, front_angular.csv, twist.csv, trajectory_tum.txt).
+//
+// Pipeline is the streaming form that a tool, a ROS node or Python bindings feed; run_estimator
+// is the loop over a sequence folder that twist-estimate runs: it reads the files, feeds a
+// Pipeline and writes the files.
 //
 // Time: every stream is merged on the body clock (stamp + the sensor's time_offset_ns); the
 // smoother gets the sensor stamps and the offsets, so that it can estimate them.
@@ -9,13 +13,17 @@
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "twist/calibration.h"
 #include "twist/est/event_frontend.h"
 #include "twist/est/radar_ego.h"
 #include "twist/est/smoother.h"
+#include "twist/frames.h"
 #include "twist/io/sequence.h"
+#include "twist/kinematics.h"
 
 namespace twist::est {
 
@@ -51,6 +59,7 @@ struct EstimatorSummary {
   std::size_t scans = 0, scans_ok = 0;          // radar front-end
   std::string last_scan_refusal;
   std::size_t events = 0, angular_estimates = 0;  // event front-end
+  std::size_t imu_samples = 0;                  // validated and counted, not fused (yet)
   std::size_t twist_samples = 0;
   SmootherStats smoother;
   double wall_seconds = 0;
@@ -59,27 +68,95 @@ struct EstimatorSummary {
   void print(std::ostream& os) const;
 };
 
+// The estimator as a stream. Feed it the sensors' data as they come, take its outputs as they
+// are produced, query the smoother at any time up to the newest data.
+//
+// Order: feed the streams merged in body-clock order (stamp + time_offset_ns; a scan before the
+// events of its own instant), as run_estimator does; each stream must be in time order. The
+// outputs depend only on that merged stream and on the options, not on how the events are cut
+// into feed_events calls: the events are processed in batches that end at a radar scan, every
+// options.event_chunk events and, tightly coupled, every event front-end output period; the
+// smoother updates (when due) after each batch and each scan. So outputs can lag the newest
+// events by up to a batch; finish() ends the streams and hands out everything.
+//
+// IMU: feed_imu validates and counts the samples; the estimator does not fuse IMU data yet.
+//
+// Bad input (an event going back in time or outside the sensor, a scan for an unknown radar, a
+// NaN) throws twist::InputError naming the stream, the item and the problem.
+class Pipeline {
+ public:
+  // camera: the event camera (nullopt: none); radars: the radars a scan may name (by index).
+  // Without a camera, or with use_events false, no event front-end runs; with use_radar false
+  // scans are ignored; with run_smoother false only the front-ends run. Throws InputError for a
+  // bad calibration or bad options.
+  Pipeline(const std::optional<CameraCalibration>& camera, const std::vector<RadarCalibration>& radars,
+           const EstimatorOptions& options);
+
+  // Events in time order, across calls too (camera clock).
+  void feed_events(const Event* events, std::size_t n);
+  void feed_events(const std::vector<Event>& events) { feed_events(events.data(), events.size()); }
+  // One radar scan: scan.radar indexes the constructor's radars; per radar in time order.
+  void feed_scan(const RadarScan& scan);
+  // IMU samples in time order: validated and counted only (see above).
+  void feed_imu(const ImuSample* samples, std::size_t n);
+  void feed_imu(const std::vector<ImuSample>& samples) { feed_imu(samples.data(), samples.size()); }
+  // Ends the streams: solves what the front-ends hold, flushes the smoother. Feeding after it
+  // throws; calling it again does nothing.
+  void finish();
+
+  // What was produced since the last call, oldest first: the rows of front_linear.csv (v_B of
+  // each solved scan), front_angular.csv (w_B of each event front-end solve) and twist.csv (the
+  // smoother's fixed-lag samples at its output rate).
+  std::vector<VectorEstimate> take_linear();
+  std::vector<VectorEstimate> take_angular();
+  std::vector<TwistSample> take_twist();
+
+  // The smoother's twist at t in [query_begin_ns(), query_end_ns()] (up to the newest data);
+  // throws std::out_of_range outside, std::logic_error without a smoother.
+  TwistSample twist_at(TimeNs t) const;
+  TimeNs query_begin_ns() const;
+  TimeNs query_end_ns() const;
+
+  bool runs_radar() const { return options_.use_radar && !radars_.empty(); }
+  bool runs_events() const { return efe_.has_value(); }
+  bool runs_smoother() const { return smoother_.has_value(); }
+  // Counts and time spent so far (wall_seconds and sequence_seconds are the caller's).
+  EstimatorSummary summary() const;
+
+ private:
+  void feed_event_batch(const Event* events, std::size_t n);
+  void end_event_batch();
+  void collect_angular();
+  void drain_smoother(bool final_flush);
+  void check_feed(const char* what) const;
+
+  EstimatorOptions options_;
+  std::vector<RadarCalibration> radars_;  // Doppler noise floored at min_doppler_sigma
+  std::optional<CameraCalibration> camera_;
+  std::optional<EventFrontEnd> efe_;
+  std::optional<FixedLagSmoother> smoother_;
+  bool tight_ = false;
+  TimeNs cam_offset_ = 0;
+  TimeNs efe_period_ = 0;
+  bool finished_ = false;
+
+  // The open event batch: whether one is open, the events since the last event_chunk boundary
+  // and, tightly coupled, the body time at which the batch ends.
+  bool batch_open_ = false;
+  std::size_t since_chunk_ = 0;
+  TimeNs batch_end_ = 0;
+
+  Vec3 w_latest_ = Vec3::Zero();  // lever-arm term of a radar: the latest angular estimate
+  std::vector<TimeNs> last_scan_t_;  // per radar, for the time order
+  std::optional<TimeNs> last_imu_t_;
+  std::vector<VectorEstimate> front_lin_, front_ang_;
+  std::vector<TwistSample> twist_;
+  EstimatorSummary sum_;
+};
+
 // Runs the estimator on the sequence folder and writes the estimate files into out_dir.
 // Throws twist::InputError for bad input (naming file and line); writes no file then.
 EstimatorSummary run_estimator(const std::filesystem::path& sequence_dir, const std::filesystem::path& out_dir,
                                const EstimatorOptions& options, std::ostream* log = nullptr);
-
-// v_B = R_BS v_S - w_B x t_BS and its covariance R_BS Sigma R_BS^T, with NaN (unobservable)
-// components of v_S kept NaN wherever they reach v_B.
-VectorEstimate radar_to_body(TimeNs t, const Vec3& v_S, const Mat3& cov_S, const Pose& T_B_S, const Vec3& w_B);
-
-// The normal flows of one front-end solve as the smoother's patch measurements: n = g / |g|,
-// s = 1 / |g| and var(s) = sigma_scale^2 n^T cov_g n / |g|^4 (normalised coordinates), one per
-// patch index. Only flows stamped after `after` (those a previous solve's window did not hand
-// over already) and, with `inlier` (one flag per flow), the solve's inliers. sigma_scale is the
-// solve's a-posteriori sigma0: the plane fits' covariances alone are too confident.
-std::vector<NormalFlowPatchMeasurement> flow_patches(const std::vector<FlowMeasurement>& flows, const Pose& T_B_C,
-                                                     const std::vector<std::uint8_t>* inlier = nullptr,
-                                                     double sigma_scale = 1.0,
-                                                     TimeNs after = std::numeric_limits<TimeNs>::min());
-
-// Pose by integrating the twist: R_{k+1} = R_k Exp(w dt), p_{k+1} = p_k + R_k v dt (midpoint
-// values); starts at the identity. Samples with NaN are held over (zero motion).
-std::vector<StampedPose> integrate_twist(const std::vector<TwistSample>& twist);
 
 }  // namespace twist::est

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "twist/calibration.h"
+#include "twist/est/measurements.h"
 #include "twist/types.h"
 
 namespace YAML {
@@ -96,5 +97,14 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
 // sigma_d^2 (H^T H)^-1, the optimistic textbook covariance. Same refusals for bad input.
 RadarEgoResult estimate_radar_velocity_lsq(const RadarScan& scan, const RadarCalibration& radar,
                                            const RadarEgoOptions& opt = {});
+
+// The smoother's measurements of a scan the front-end solved (result.ok), stamped on the radar's
+// clock. Loosely coupled: v_S with the front-end's covariance. Tightly coupled: each inlier
+// detection a residual of its own, d_i = -h_i^T v_S, with s_i = radar_residual_sigma at the
+// front-end's v_S (vz = 0 where unobservable); empty points when the scan has no inlier.
+RadarVelocityMeasurement velocity_measurement(const RadarScan& scan, const RadarEgoResult& result,
+                                              const RadarCalibration& radar);
+DopplerScanMeasurement doppler_measurement(const RadarScan& scan, const RadarEgoResult& result,
+                                           const RadarCalibration& radar);
 
 }  // namespace twist::est

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "twist/est/measurements.h"
 #include "twist/types.h"
 
 namespace YAML {
@@ -37,51 +38,6 @@ class Node;
 }
 
 namespace twist::est {
-
-// v_S of one radar at stamp t (front_linear.csv before the rotation to B). A NaN component is
-// unobservable (vz of a 2-D radar): its row and column of cov are ignored.
-struct RadarVelocityMeasurement {
-  TimeNs t = 0;                   // stamp on the radar's clock
-  int radar = 0;                  // which radar (selects its clock offset)
-  Vec3 v_S = Vec3::Zero();        // m/s, the radar's velocity in its own frame S
-  Mat3 cov = Mat3::Identity();    // (m/s)^2
-  Pose T_B_S;                     // radar extrinsic
-};
-
-// w_C of the camera at stamp t. With R_BC = I it is w_B directly.
-struct AngularVelocityMeasurement {
-  TimeNs t = 0;                   // stamp on the camera's clock
-  Vec3 w_C = Vec3::Zero();        // rad/s
-  Mat3 cov = Mat3::Identity();    // (rad/s)^2
-  Mat3 R_BC = Mat3::Identity();   // camera orientation in B
-};
-
-// One radar scan, each detection a residual (tightly coupled). A static point at p gives the
-// Doppler d = -p^T v_S / |p|.
-struct DopplerScanMeasurement {
-  TimeNs t = 0;                   // stamp on the radar's clock
-  int radar = 0;
-  Pose T_B_S;
-  std::vector<Vec3> points;       // m, in S
-  std::vector<double> doppler;    // m/s, positive receding
-  std::vector<double> sigma;      // m/s: one per detection, or one value for all
-};
-
-// A normal flow in normalised (undistorted) camera coordinates.
-struct NormalFlowObservation {
-  Vec2 x = Vec2::Zero();          // normalised image point
-  Vec2 n = Vec2(1.0, 0.0);        // unit normal direction
-  double s = 0.0;                 // normal speed along n, 1/s (normalised units)
-  double sigma = 1e-2;            // 1/s
-};
-
-// Normal flows of one patch (a static, locally planar piece of scene at one inverse depth),
-// all taken at stamp t.
-struct NormalFlowPatchMeasurement {
-  TimeNs t = 0;                   // stamp on the camera's clock
-  Pose T_B_C;                     // camera extrinsic (OpenCV axes)
-  std::vector<NormalFlowObservation> flows;
-};
 
 enum class SmootherWeights { kCovariance, kFixed };
 enum class SmootherLoss { kNone, kHuber, kCauchy };

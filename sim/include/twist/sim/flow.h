@@ -20,7 +20,7 @@
 namespace YAML {
 class Node;
 }
-namespace twist::est {
+namespace twist {
 class UndistortionTable;
 }
 
@@ -51,7 +51,7 @@ FlowField ground_truth_flow(const float* depth, const CameraCalibration& K, cons
 // With lens distortion: depth per pixel of the distorted camera (z of the pixel's ray), the
 // pixel's undistorted x_n and J^T (J = du/dx_n) from the table, and u_dot = J x_dot. Pixels
 // the model cannot invert are invalid (NaN).
-FlowField ground_truth_flow(const float* depth, const est::UndistortionTable& table,
+FlowField ground_truth_flow(const float* depth, const UndistortionTable& table,
                             const Vec3& v_C, const Vec3& w_C);
 
 // Largest |flow| (px/s) over the valid pixels, 0 when none is valid. The first form does not

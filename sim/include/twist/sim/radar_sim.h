@@ -21,6 +21,7 @@
 #include <mujoco/mujoco.h>
 
 #include "twist/calibration.h"
+#include "twist/frames.h"
 #include "twist/types.h"
 
 namespace twist::sim {
@@ -83,14 +84,6 @@ struct RadarSimOptions {
 };
 
 std::ostream& operator<<(std::ostream& os, const RadarSimOptions& o);
-
-// A radar's own twist from the body's (DESIGN section 1):
-//   v_S = R_BS^T (v_B + w_B x t_BS),   w_S = R_BS^T w_B.
-struct SensorTwist {
-  Vec3 v = Vec3::Zero();  // m/s, velocity of S's origin relative to W, in S
-  Vec3 w = Vec3::Zero();  // rad/s, in S
-};
-SensorTwist sensor_twist(const Vec3& v_B, const Vec3& w_B, const Pose& T_B_S);
 
 // The sequence.yaml description (DESIGN section 4) of a radar simulated with these options.
 RadarCalibration radar_calibration(const RadarSimOptions& o, const std::string& name,

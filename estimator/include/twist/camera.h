@@ -22,7 +22,7 @@
 #include "twist/calibration.h"
 #include "twist/types.h"
 
-namespace twist::est {
+namespace twist {
 
 using Mat2 = Eigen::Matrix2d;
 
@@ -96,4 +96,4 @@ class UndistortionTable {
   std::vector<std::uint8_t> valid_;
 };
 
-}  // namespace twist::est
+}  // namespace twist

@@ -1,0 +1,32 @@
+#include "twist/est/radar_ego.h"
+
+namespace twist::est {
+
+RadarVelocityMeasurement velocity_measurement(const RadarScan& scan, const RadarEgoResult& result,
+                                              const RadarCalibration& radar) {
+  RadarVelocityMeasurement m;
+  m.t = scan.t;
+  m.radar = scan.radar;
+  m.v_S = result.v_S;
+  m.cov = result.cov;
+  m.T_B_S = radar.T_B_S;
+  return m;
+}
+
+DopplerScanMeasurement doppler_measurement(const RadarScan& scan, const RadarEgoResult& result,
+                                           const RadarCalibration& radar) {
+  DopplerScanMeasurement dm;
+  dm.t = scan.t;
+  dm.radar = scan.radar;
+  dm.T_B_S = radar.T_B_S;
+  const Vec3 v0 = result.v_S.allFinite() ? result.v_S : Vec3(result.v_S.x(), result.v_S.y(), 0.0);
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    if (i < result.inlier.size() && !result.inlier[i]) continue;
+    dm.points.push_back(scan.points[i]);
+    dm.doppler.push_back(scan.doppler[i]);
+    dm.sigma.push_back(radar_residual_sigma(scan.points[i], v0, radar.noise));
+  }
+  return dm;
+}
+
+}  // namespace twist::est
