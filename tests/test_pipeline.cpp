@@ -1,17 +1,22 @@
 // LIBS: twist_pipeline
 // LABELS: unit
-// The estimator over a sequence folder (radar-only synthetic sequences; events are exercised by
-// the e2e tests on simulated sequences), the radar-to-body conversion and twist integration.
+// The estimator over a sequence folder (radar-only synthetic sequences, and radar with the
+// synthetic events of a moving plaid; the e2e tests run simulated sequences), the streaming
+// Pipeline against run_estimator, the radar-to-body conversion and twist integration.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 
 #include "test_util.h"
 #include "twist/error.h"
 #include "twist/est/event_frontend.h"
 #include "twist/est/pipeline.h"
 #include "twist/frames.h"
+#include "twist/io/events.h"
 #include "twist/io/sequence.h"
 #include "twist/kinematics.h"
 
@@ -67,6 +72,96 @@ fs::path make_radar_sequence(const std::string& name, int dims, double outlier_f
   io::write_radar_csv(dir / "radar.csv", scans);
   io::write_groundtruth_csv(dir / "groundtruth.csv", gt);
   return dir;
+}
+
+
+// The radar-only sequence plus a camera at B's origin and the events of a plaid (two gratings
+// of log intensity) sliding across it at 80 px/s: per pixel one event per crossing of +-C,
+// stamped by linear interpolation between 0.1 ms samples.
+CameraCalibration small_camera() {
+  CameraCalibration cam;
+  cam.width = 96;
+  cam.height = 72;
+  cam.fx = cam.fy = 80.0;
+  cam.cx = 47.5;
+  cam.cy = 35.5;
+  cam.time_offset_ns = 1'000'000;  // so that the body-clock merge matters
+  return cam;
+}
+
+fs::path make_radar_event_sequence(const std::string& name) {
+  const fs::path dir = make_radar_sequence(name, 3);
+  SequenceInfo info = io::read_sequence_info(dir / "sequence.yaml");
+  info.duration_ns = 400'000'000;
+  info.camera = small_camera();
+  const CameraCalibration& cam = *info.camera;
+  io::write_sequence_info(dir / "sequence.yaml", info);
+  const double C = 0.3, k1 = 2 * M_PI / 17.0, k2 = 2 * M_PI / 23.0, speed = 80.0;
+  auto L = [&](int x, int y, double t) {
+    return std::sin(k1 * (x - speed * t) + 0.3 * y) + std::sin(k2 * (0.6 * x + y - speed * t));
+  };
+  std::vector<Event> ev;
+  const TimeNs step = 100'000;
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      double ref = L(x, y, 0), prev = ref;
+      for (TimeNs t = step; t <= info.duration_ns - 20'000'000; t += step) {
+        const double now = L(x, y, ns_to_s(t));
+        while (std::abs(now - ref) >= C) {
+          const double level = ref + (now > ref ? C : -C);
+          const double a = (level - prev) / (now - prev);
+          ev.push_back({t - step + static_cast<TimeNs>(a * static_cast<double>(step)), static_cast<std::uint16_t>(x),
+                        static_cast<std::uint16_t>(y), static_cast<std::int8_t>(now > ref ? 1 : -1)});
+          ref = level;
+        }
+        prev = now;
+      }
+    }
+  }
+  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+  io::write_events(dir / "events.h5", ev);
+  // Scans within the events' span only.
+  std::vector<RadarScan> scans = io::read_radar_csv(dir / "radar.csv", info.radars);
+  scans.erase(std::remove_if(scans.begin(), scans.end(), [&](const RadarScan& s) { return s.t > info.duration_ns; }),
+              scans.end());
+  io::write_radar_csv(dir / "radar.csv", scans);
+  return dir;
+}
+
+// Feeds the sequence in body-clock order with the events cut into chunks of `chunk`, each cut
+// again at the scans; every output taken as soon as it is produced.
+void feed_in_chunks(Pipeline& p, const fs::path& seq, std::size_t chunk, const fs::path& out) {
+  const SequenceInfo info = io::read_sequence_info(seq / "sequence.yaml");
+  const std::vector<RadarScan> scans = io::read_radar_csv(seq / "radar.csv", info.radars);
+  const std::vector<Event> ev = io::read_all_events(seq / "events.h5");
+  const TimeNs off = info.camera->time_offset_ns;
+  std::vector<VectorEstimate> lin, ang;
+  std::vector<TwistSample> tw;
+  auto take = [&] {
+    for (auto& e : p.take_linear()) lin.push_back(e);
+    for (auto& e : p.take_angular()) ang.push_back(e);
+    for (auto& s : p.take_twist()) tw.push_back(s);
+  };
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < ev.size();) {
+    const std::size_t end = std::min(ev.size(), i + chunk);
+    while (i < end) {
+      const TimeNs scan_t = next < scans.size() ? scans[next].t : INT64_MAX;
+      std::size_t j = i;
+      while (j < end && ev[j].t + off < scan_t) ++j;
+      p.feed_events(ev.data() + i, j - i);
+      i = j;
+      if (i < end) p.feed_scan(scans[next++]);
+      take();
+    }
+  }
+  while (next < scans.size()) p.feed_scan(scans[next++]);
+  p.finish();
+  take();
+  fs::create_directories(out);
+  io::write_vector_estimates(out / "front_linear.csv", lin);
+  io::write_vector_estimates(out / "front_angular.csv", ang);
+  io::write_twist_csv(out / "twist.csv", tw);
 }
 
 }  // namespace
@@ -158,6 +253,114 @@ TEST(Pipeline, ConfigFileErrorsNameTheFile) {
   EXPECT_FALSE(o.use_radar);
   EXPECT_FALSE(o.run_smoother);
   EXPECT_TRUE(o.use_events);
+}
+
+// The streaming class gives run_estimator's files byte for byte however the events are cut,
+// since its batches are set by the merged stream (scans, event_chunk, the output period).
+TEST(Pipeline, StreamFedInChunksGivesRunEstimatorsOutput) {
+  const fs::path seq = make_radar_event_sequence("pipe_stream");
+  const fs::path est = seq.parent_path() / "est";
+  EstimatorOptions opt;
+  opt.progress = false;
+  opt.event_chunk = 20000;  // several read chunks in the sequence
+  const EstimatorSummary sum = run_estimator(seq, est, opt);
+  ASSERT_GT(sum.events, 3u * opt.event_chunk);
+  ASSERT_GT(sum.angular_estimates, 50u);
+  ASSERT_GT(sum.twist_samples, 20u);
+  const SequenceInfo info = io::read_sequence_info(seq / "sequence.yaml");
+  for (const std::size_t chunk : {std::size_t{1}, std::size_t{777}, std::size_t{20000}, std::size_t{1} << 20}) {
+    Pipeline p(info.camera, info.radars, opt);
+    const fs::path out = seq.parent_path() / ("stream_" + std::to_string(chunk));
+    feed_in_chunks(p, seq, chunk, out);
+    for (const char* f : {"front_linear.csv", "front_angular.csv", "twist.csv"}) {
+      EXPECT_EQ(test::slurp(out / f), test::slurp(est / f)) << f << " with chunks of " << chunk;
+    }
+    EXPECT_EQ(p.summary().events, sum.events);
+    EXPECT_EQ(p.summary().twist_samples, sum.twist_samples);
+  }
+}
+
+TEST(Pipeline, StreamQueriesTheSmootherAndCountsImu) {
+  const fs::path seq = make_radar_sequence("pipe_query", 3);
+  SequenceInfo info = io::read_sequence_info(seq / "sequence.yaml");
+  info.camera = small_camera();
+  EstimatorOptions opt;
+  opt.progress = false;
+  Pipeline p(info.camera, info.radars, opt);
+  EXPECT_TRUE(p.runs_radar() && p.runs_events() && p.runs_smoother());
+  EXPECT_THROW(p.twist_at(0), std::out_of_range);  // no update yet
+  for (const auto& s : io::read_radar_csv(seq / "radar.csv", info.radars)) p.feed_scan(s);
+  p.feed_imu({{0, Vec3::Zero(), Vec3(0, 0, 9.81)}, {5'000'000, Vec3::Zero(), Vec3(0, 0, 9.81)}});
+  EXPECT_EQ(p.summary().imu_samples, 2u);
+  p.finish();
+  ASSERT_LT(p.query_begin_ns(), p.query_end_ns());
+  const TimeNs t = (p.query_begin_ns() + p.query_end_ns()) / 2;
+  EXPECT_LT((p.twist_at(t).v - truth_v(ns_to_s(t))).norm(), 5e-3);
+  EXPECT_THROW(p.feed_scan({}), std::logic_error);  // after finish()
+  EstimatorOptions front_only = opt;
+  front_only.run_smoother = false;
+  EXPECT_THROW(Pipeline(info.camera, info.radars, front_only).twist_at(0), std::logic_error);
+}
+
+// Bad input throws InputError saying which stream, which item and what is wrong.
+TEST(Pipeline, StreamBadInputGetsClearErrors) {
+  SequenceInfo info;
+  info.radars.resize(1);
+  info.camera = small_camera();
+  EstimatorOptions opt;
+  opt.progress = false;
+  auto message = [&](auto&& feed) {
+    Pipeline p(info.camera, info.radars, opt);
+    try {
+      feed(p);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  auto has = [](const std::string& m, const std::string& part) { return m.find(part) != std::string::npos; };
+  // Unsorted events, across two calls too.
+  const std::vector<Event> a = {{2000, 1, 1, 1}, {1000, 2, 2, 1}};
+  std::string m = message([&](Pipeline& p) { p.feed_events(a); });
+  EXPECT_TRUE(has(m, "event 1") && has(m, "time goes back")) << m;
+  m = message([&](Pipeline& p) {
+    p.feed_events(a.data(), 1);
+    p.feed_events(a.data() + 1, 1);
+  });
+  EXPECT_TRUE(has(m, "time goes back")) << m;
+  m = message([&](Pipeline& p) { p.feed_events({{0, 500, 1, 1}}); });
+  EXPECT_TRUE(has(m, "outside the 96 x 72 sensor")) << m;
+  // A scan for a radar the calibration does not have; NaN in a scan; a radar going back.
+  RadarScan s;
+  s.t = 100;
+  s.radar = 3;
+  s.points = {Vec3(5, 0, 0)};
+  s.doppler = {-1.0};
+  m = message([&](Pipeline& p) { p.feed_scan(s); });
+  EXPECT_TRUE(has(m, "t_ns 100") && has(m, "radar 3 is not one of the 1 radars")) << m;
+  s.radar = 0;
+  s.doppler = {nan()};
+  m = message([&](Pipeline& p) { p.feed_scan(s); });
+  EXPECT_TRUE(has(m, "detection 0 is not finite")) << m;
+  s.doppler = {-1.0, 2.0};
+  m = message([&](Pipeline& p) { p.feed_scan(s); });
+  EXPECT_TRUE(has(m, "1 points but 2 Doppler values")) << m;
+  s.doppler = {-1.0};
+  m = message([&](Pipeline& p) {
+    p.feed_scan(s);
+    s.t = 50;
+    p.feed_scan(s);
+  });
+  EXPECT_TRUE(has(m, "t_ns 50") && has(m, "time goes back")) << m;
+  // NaN and disorder in the IMU samples.
+  m = message([&](Pipeline& p) { p.feed_imu({{10, Vec3(0, nan(), 0), Vec3::Zero()}}); });
+  EXPECT_TRUE(has(m, "imu") && has(m, "not finite")) << m;
+  m = message([&](Pipeline& p) { p.feed_imu({{10, Vec3::Zero(), Vec3::Zero()}, {5, Vec3::Zero(), Vec3::Zero()}}); });
+  EXPECT_TRUE(has(m, "time goes back")) << m;
+  // Events without a camera.
+  Pipeline blind(std::nullopt, info.radars, opt);
+  EXPECT_FALSE(blind.runs_events());
+  EXPECT_THROW(blind.feed_events(a.data(), 1), InputError);
 }
 
 TEST(Pipeline, RadarToBodyWithLeverArm) {
