@@ -16,6 +16,7 @@ foreach(_b ${_benches})
   string(REGEX REPLACE "^// LIBS:[ ]*" "" _libs "${_libs_line}")
   separate_arguments(_libs)
   twist_tool(${_name} ${_b} ${_libs} benchmark::benchmark)
+  target_include_directories(${_name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)  # tests/fixtures.h
 endforeach()
 
 if(TWIST_BUILD_SIM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/twist_bench.cpp)

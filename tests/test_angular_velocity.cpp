@@ -6,6 +6,7 @@
 
 #include <random>
 
+#include "fixtures.h"
 #include "twist/est/angular_velocity.h"
 
 using namespace twist;
@@ -293,14 +294,7 @@ TEST(AngularVelocity, WarmStartAndPatchOrderDoNotChangeTheAnswer) {
 }
 
 TEST(AngularVelocity, PixelGradientsMoveToNormalisedCoordinates) {
-  CameraCalibration c;
-  c.width = 40;
-  c.height = 30;
-  c.fx = 200;
-  c.fy = 180;
-  c.cx = 19.5;
-  c.cy = 14.5;
-  const CameraModel cam(c);
+  const CameraModel cam(test::pinhole(40, 30, 200, 180, 19.5, 14.5));
   const UndistortionTable table(cam);
   NormalFlow f;
   f.g = Vec2(2e-3, -1e-3);

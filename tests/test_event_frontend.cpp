@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "fixtures.h"
 #include "twist/error.h"
 #include "twist/est/event_frontend.h"
 
@@ -115,42 +116,17 @@ std::vector<Event> render(const CameraCalibration& calib, const Motion& m, doubl
     }
   const double dt = 1e-4;
   const int steps = static_cast<int>(duration / dt);
-  std::vector<double> ref(ray.size()), prev(ray.size());
-  std::vector<Event> ev;
-  for (int k = 0; k <= steps; ++k) {
-    const double t = k * dt;
+  return test::crossing_events(W, H, dt, steps, C, [&](double t, std::vector<double>& L) {
     Mat3 R_WB;
     Vec3 p_WB;
     m.at(t, R_WB, p_WB);
     const Mat3 R_WC = R_WB * R_BC;
     const Vec3 c = p_WB + R_WB * t_BC;
-    for (int y = 0; y < H; ++y) {
-      for (int x = 0; x < W; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y * W + x);
-        const Vec3 d = R_WC * ray[i];
-        const double L = std::log(0.02 + wall((c + ((depth - c.z()) / d.z()) * d).head<2>()));
-        if (k == 0) {
-          ref[i] = prev[i] = L;
-          continue;
-        }
-        while (std::abs(L - ref[i]) >= C) {
-          const int p = L > ref[i] ? 1 : -1;
-          ref[i] += p * C;
-          // Crossing time by linear interpolation between the samples.
-          const double f = (ref[i] - prev[i]) / (L - prev[i]);
-          Event e;
-          e.t = s_to_ns(t - dt + std::clamp(f, 0.0, 1.0) * dt) + 1000000000;
-          e.x = static_cast<std::uint16_t>(x);
-          e.y = static_cast<std::uint16_t>(y);
-          e.p = static_cast<std::int8_t>(p);
-          ev.push_back(e);
-        }
-        prev[i] = L;
-      }
+    for (std::size_t i = 0; i < ray.size(); ++i) {
+      const Vec3 d = R_WC * ray[i];
+      L[i] = std::log(0.02 + wall((c + ((depth - c.z()) / d.z()) * d).head<2>()));
     }
-  }
-  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
-  return ev;
+  }, 1000000000);
 }
 
 // The camera's mount on the body: turned, and (for the translation tests) offset.

@@ -9,6 +9,7 @@
 #include <deque>
 #include <random>
 
+#include "fixtures.h"
 #include "twist/est/normal_flow.h"
 
 using namespace twist;
@@ -16,14 +17,7 @@ using namespace twist::est;
 
 namespace {
 
-Event ev(TimeNs t, int x, int y, int p) {
-  Event e;
-  e.t = t;
-  e.x = static_cast<std::uint16_t>(x);
-  e.y = static_cast<std::uint16_t>(y);
-  e.p = static_cast<std::int8_t>(p);
-  return e;
-}
+constexpr auto ev = test::make_event;
 
 SaeOptions no_refractory() {
   SaeOptions o;

@@ -11,6 +11,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "fixtures.h"
 #include "test_util.h"
 #include "twist/error.h"
 #include "twist/est/event_frontend.h"
@@ -76,15 +77,9 @@ fs::path make_radar_sequence(const std::string& name, int dims, double outlier_f
 
 
 // The radar-only sequence plus a camera at B's origin and the events of a plaid (two gratings
-// of log intensity) sliding across it at 80 px/s: per pixel one event per crossing of +-C,
-// stamped by linear interpolation between 0.1 ms samples.
+// of log intensity) sliding across it at 80 px/s, 0.38 s of them.
 CameraCalibration small_camera() {
-  CameraCalibration cam;
-  cam.width = 96;
-  cam.height = 72;
-  cam.fx = cam.fy = 80.0;
-  cam.cx = 47.5;
-  cam.cy = 35.5;
+  CameraCalibration cam = test::pinhole(96, 72, 80.0, 80.0, 47.5, 35.5);
   cam.time_offset_ns = 1'000'000;  // so that the body-clock merge matters
   return cam;
 }
@@ -94,31 +89,15 @@ fs::path make_radar_event_sequence(const std::string& name) {
   SequenceInfo info = io::read_sequence_info(dir / "sequence.yaml");
   info.duration_ns = 400'000'000;
   info.camera = small_camera();
-  const CameraCalibration& cam = *info.camera;
   io::write_sequence_info(dir / "sequence.yaml", info);
-  const double C = 0.3, k1 = 2 * M_PI / 17.0, k2 = 2 * M_PI / 23.0, speed = 80.0;
-  auto L = [&](int x, int y, double t) {
-    return std::sin(k1 * (x - speed * t) + 0.3 * y) + std::sin(k2 * (0.6 * x + y - speed * t));
-  };
-  std::vector<Event> ev;
-  const TimeNs step = 100'000;
-  for (int y = 0; y < cam.height; ++y) {
-    for (int x = 0; x < cam.width; ++x) {
-      double ref = L(x, y, 0), prev = ref;
-      for (TimeNs t = step; t <= info.duration_ns - 20'000'000; t += step) {
-        const double now = L(x, y, ns_to_s(t));
-        while (std::abs(now - ref) >= C) {
-          const double level = ref + (now > ref ? C : -C);
-          const double a = (level - prev) / (now - prev);
-          ev.push_back({t - step + static_cast<TimeNs>(a * static_cast<double>(step)), static_cast<std::uint16_t>(x),
-                        static_cast<std::uint16_t>(y), static_cast<std::int8_t>(now > ref ? 1 : -1)});
-          ref = level;
-        }
-        prev = now;
-      }
-    }
-  }
-  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+  const int W = info.camera->width, H = info.camera->height;
+  const double k1 = 2 * M_PI / 17.0, k2 = 2 * M_PI / 23.0, speed = 80.0;
+  const std::vector<Event> ev = test::crossing_events(W, H, 1e-4, 3800, 0.3, [&](double t, std::vector<double>& L) {
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        L[static_cast<std::size_t>(y * W + x)] =
+            std::sin(k1 * (x - speed * t) + 0.3 * y) + std::sin(k2 * (0.6 * x + y - speed * t));
+  });
   io::write_events(dir / "events.h5", ev);
   // Scans within the events' span only.
   std::vector<RadarScan> scans = io::read_radar_csv(dir / "radar.csv", info.radars);

@@ -7,6 +7,7 @@
 
 #include <sstream>
 
+#include "fixtures.h"
 #include "twist/error.h"
 #include "twist/est/sae.h"
 
@@ -14,14 +15,7 @@ using namespace twist;
 using namespace twist::est;
 
 namespace {
-Event ev(TimeNs t, int x, int y, int p) {
-  Event e;
-  e.t = t;
-  e.x = static_cast<std::uint16_t>(x);
-  e.y = static_cast<std::uint16_t>(y);
-  e.p = static_cast<std::int8_t>(p);
-  return e;
-}
+constexpr auto ev = test::make_event;
 }  // namespace
 
 TEST(Sae, KeepsLatestStampPerPixelAndPolarity) {

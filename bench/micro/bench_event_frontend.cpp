@@ -9,6 +9,7 @@
 #include <cmath>
 #include <random>
 
+#include "fixtures.h"
 #include "twist/est/event_frontend.h"
 
 using namespace twist;
@@ -50,33 +51,16 @@ const std::vector<Event>& stream(double rate) {
   static std::vector<Event> base;
   if (base.empty()) {
     const double dt = 2.5e-4, dur = 0.05, C = 0.15, spin = 3.0;
-    std::vector<double> ref(kW * kH), prev(kW * kH);
-    for (int k = 0; k * dt <= dur; ++k) {
-      const double t = k * dt, c = std::cos(spin * t), s = std::sin(spin * t);
+    int steps = 0;
+    while ((steps + 1) * dt <= dur) ++steps;
+    base = test::crossing_events(kW, kH, dt, steps, C, [&](double t, std::vector<double>& L) {
+      const double c = std::cos(spin * t), s = std::sin(spin * t);
       for (int y = 0; y < kH; ++y)
         for (int x = 0; x < kW; ++x) {
           const double u = x - 0.5 * kW, v = y - 0.5 * kH;
-          const double L = std::log(0.02 + texture(c * u - s * v + 200 * t, s * u + c * v - 80 * t));
-          const int i = y * kW + x;
-          if (k == 0) {
-            ref[i] = prev[i] = L;
-            continue;
-          }
-          while (std::abs(L - ref[i]) >= C) {
-            const int p = L > ref[i] ? 1 : -1;
-            ref[i] += p * C;
-            const double f = std::clamp((ref[i] - prev[i]) / (L - prev[i]), 0.0, 1.0);
-            Event e;
-            e.t = s_to_ns(t - dt + f * dt);
-            e.x = static_cast<std::uint16_t>(x);
-            e.y = static_cast<std::uint16_t>(y);
-            e.p = static_cast<std::int8_t>(p);
-            base.push_back(e);
-          }
-          prev[i] = L;
+          L[static_cast<std::size_t>(y * kW + x)] = std::log(0.02 + texture(c * u - s * v + 200 * t, s * u + c * v - 80 * t));
         }
-    }
-    std::stable_sort(base.begin(), base.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+    });
   }
   static std::vector<Event> scaled;
   static double scaled_rate = 0;

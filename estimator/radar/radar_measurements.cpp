@@ -4,13 +4,7 @@ namespace twist::est {
 
 RadarVelocityMeasurement velocity_measurement(const RadarScan& scan, const RadarEgoResult& result,
                                               const RadarCalibration& radar) {
-  RadarVelocityMeasurement m;
-  m.t = scan.t;
-  m.radar = scan.radar;
-  m.v_S = result.v_S;
-  m.cov = result.cov;
-  m.T_B_S = radar.T_B_S;
-  return m;
+  return {scan.t, scan.radar, result.v_S, result.cov, radar.T_B_S};
 }
 
 DopplerScanMeasurement doppler_measurement(const RadarScan& scan, const RadarEgoResult& result,
