@@ -24,12 +24,9 @@ inline Event make_event(TimeNs t, int x, int y, int p) {
 // A distortion-free camera at B's origin.
 inline CameraCalibration pinhole(int width, int height, double fx, double fy, double cx, double cy) {
   CameraCalibration c;
-  c.width = width;
-  c.height = height;
-  c.fx = fx;
-  c.fy = fy;
-  c.cx = cx;
-  c.cy = cy;
+  c.width = width, c.height = height;
+  c.fx = fx, c.fy = fy;
+  c.cx = cx, c.cy = cy;
   return c;
 }
 

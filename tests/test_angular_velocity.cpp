@@ -8,6 +8,7 @@
 
 #include "fixtures.h"
 #include "twist/est/angular_velocity.h"
+#include "twist/frames.h"
 
 using namespace twist;
 using namespace twist::est;

@@ -14,6 +14,7 @@
 #include <string>
 #include <utility>
 
+#include "sim_fixtures.h"
 #include "test_util.h"
 #include "twist/error.h"
 #include "twist/sim/radar_sim.h"
@@ -25,30 +26,7 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-// A model compiled from an MJCF string through MuJoCo's in-memory file system.
-struct Scene {
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
-  explicit Scene(const std::string& xml) {
-    auto vfs = std::make_unique<mjVFS>();
-    mj_defaultVFS(vfs.get());
-    EXPECT_EQ(mj_makeEmptyFileVFS(vfs.get(), "scene.xml", static_cast<int>(xml.size())), 0);
-    const int idx = mj_findFileVFS(vfs.get(), "scene.xml");
-    std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
-    char err[1000] = "";
-    m = mj_loadXML("scene.xml", vfs.get(), err, sizeof err);
-    mj_deleteVFS(vfs.get());
-    if (!m) throw std::runtime_error(std::string("MJCF: ") + err);
-    d = mj_makeData(m);
-    mj_forward(m, d);
-  }
-  ~Scene() {
-    mj_deleteData(d);
-    mj_deleteModel(m);
-  }
-  int body(const char* name) const { return mj_name2id(m, mjOBJ_BODY, name); }
-  int geom(const char* name) const { return mj_name2id(m, mjOBJ_GEOM, name); }
-};
+using Scene = test::MjScene;
 
 // A closed box room: inner faces at x = +-10, y = +-10, z = +-5; a rig with a small sphere at
 // the origin that the radar must not see.

@@ -385,7 +385,7 @@ int flowcheck(const fs::path& seq, const std::string& scene_dir, double seconds,
         const double z = mj_ray(m, d, pnt, vec, nullptr, 1, -1, &geom);  // along (x, y, 1): z
         const double rho = z > 0 ? 1.0 / z : 0.0;
         const Vec3 w_C = R_BC.transpose() * g.w_B, v_C = sensor_velocity(R_BC, t_BC, g.v_B, g.w_B);
-        const Vec2 xdot = rho * est::motion_A(f.x) * v_C + est::motion_B(f.x) * w_C;
+        const Vec2 xdot = rho * motion_A(f.x) * v_C + motion_B(f.x) * w_C;
         rel.push_back(std::abs(f.g.dot(xdot) - 1.0));
       }
     }

@@ -11,6 +11,7 @@
 
 #include "fixtures.h"
 #include "twist/est/event_frontend.h"
+#include "twist/frames.h"
 
 using namespace twist;
 using namespace twist::est;

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "sim_fixtures.h"
 #include "twist/sim/radar_sim.h"
 
 using namespace twist;
@@ -16,26 +17,7 @@ using namespace twist::sim;
 
 namespace {
 
-struct Scene {
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
-  explicit Scene(const std::string& xml) {
-    auto vfs = std::make_unique<mjVFS>();
-    mj_defaultVFS(vfs.get());
-    mj_makeEmptyFileVFS(vfs.get(), "scene.xml", static_cast<int>(xml.size()));
-    std::memcpy(vfs->filedata[mj_findFileVFS(vfs.get(), "scene.xml")], xml.data(), xml.size());
-    char err[1000] = "";
-    m = mj_loadXML("scene.xml", vfs.get(), err, sizeof err);
-    mj_deleteVFS(vfs.get());
-    if (!m) throw std::runtime_error(err);
-    d = mj_makeData(m);
-    mj_forward(m, d);
-  }
-  ~Scene() {
-    mj_deleteData(d);
-    mj_deleteModel(m);
-  }
-};
+using Scene = test::MjScene;
 
 std::string scene_xml(int objects) {
   std::ostringstream x;

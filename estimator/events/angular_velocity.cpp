@@ -7,6 +7,8 @@
 #include <random>
 #include <sstream>
 
+#include "twist/frames.h"
+
 namespace twist::est {
 
 FlowMeasurement to_measurement(const NormalFlow& f, const Event& e, const UndistortionTable& table,
@@ -19,18 +21,6 @@ FlowMeasurement to_measurement(const NormalFlow& f, const Event& e, const Undist
   m.cov_g = Jt * f.cov_g * Jt.transpose();
   m.patch = patch;
   return m;
-}
-
-Eigen::Matrix<double, 2, 3> motion_A(const Vec2& x) {
-  Eigen::Matrix<double, 2, 3> A;
-  A << -1, 0, x.x(), 0, -1, x.y();
-  return A;
-}
-
-Eigen::Matrix<double, 2, 3> motion_B(const Vec2& x) {
-  Eigen::Matrix<double, 2, 3> B;
-  B << x.x() * x.y(), -(1 + x.x() * x.x()), x.y(), 1 + x.y() * x.y(), -x.x() * x.y(), -x.x();
-  return B;
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include "twist/error.h"
 #include "yaml_fields.h"
 #include "twist/camera.h"
+#include "twist/frames.h"
 
 namespace twist::sim {
 namespace {
@@ -72,10 +73,8 @@ void for_each_flow(const float* depth, const CameraCalibration& K, const Vec3& v
 Vec2 pixel_flow(const CameraCalibration& K, double px, double py, double rho, const Vec3& v,
                 const Vec3& w) {
   const double x = (px - K.cx) / K.fx, y = (py - K.cy) / K.fy;
-  Eigen::Matrix<double, 2, 3> A, B;
-  A << -1, 0, x, 0, -1, y;
-  B << x * y, -(1 + x * x), y, 1 + y * y, -x * y, -x;
-  const Vec2 xd = rho * A * v + B * w;
+  const Vec2 xn(x, y);
+  const Vec2 xd = rho * motion_A(xn) * v + motion_B(xn) * w;
   return {K.fx * xd.x(), K.fy * xd.y()};
 }
 
@@ -111,11 +110,7 @@ FlowField ground_truth_flow(const float* depth, const UndistortionTable& table,
       const double z = depth[i];
       if (!(z > 0) || !table.valid(x, y)) continue;
       const Vec2 xn = table.normalised(x, y);
-      Eigen::Matrix<double, 2, 3> A, B;
-      A << -1, 0, xn.x(), 0, -1, xn.y();
-      B << xn.x() * xn.y(), -(1 + xn.x() * xn.x()), xn.y(), 1 + xn.y() * xn.y(),
-          -xn.x() * xn.y(), -xn.x();
-      const Vec2 xd = (1.0 / z) * A * v + B * w;
+      const Vec2 xd = (1.0 / z) * motion_A(xn) * v + motion_B(xn) * w;
       const Vec2 ud = table.jacobian_transpose(x, y).transpose() * xd;  // J x_dot
       out.u[i] = static_cast<float>(ud.x());
       out.v[i] = static_cast<float>(ud.y());

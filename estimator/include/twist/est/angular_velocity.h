@@ -68,10 +68,6 @@ struct FlowMeasurement {
 FlowMeasurement to_measurement(const NormalFlow& f, const Event& e, const UndistortionTable& table,
                                int patch);
 
-// Motion field matrices of DESIGN 2.2.
-Eigen::Matrix<double, 2, 3> motion_A(const Vec2& x);
-Eigen::Matrix<double, 2, 3> motion_B(const Vec2& x);
-
 struct AngularSolveOptions {
   enum class Loss { kNone, kHuber, kCauchy };
   Loss loss = Loss::kCauchy;         // robust loss: "none", "huber" or "cauchy"
