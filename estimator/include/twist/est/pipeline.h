@@ -86,9 +86,10 @@ struct EstimatorSummary {
 class Pipeline {
  public:
   // camera: the event camera (nullopt: none); radars: the radars a scan may name (by index).
-  // Without a camera, or with use_events false, no event front-end runs; with use_radar false
-  // scans are ignored; with run_smoother false only the front-ends run. Throws InputError for a
-  // bad calibration or bad options.
+  // With use_events false no event front-end runs and events are ignored (without a camera,
+  // events are an error); with use_radar false scans are ignored; with run_smoother false only
+  // the front-ends run. Throws InputError for a bad camera calibration, bad event options or a
+  // zero event_chunk, std::invalid_argument (the smoother's reason) for bad smoother options.
   Pipeline(const std::optional<CameraCalibration>& camera, const std::vector<RadarCalibration>& radars,
            const EstimatorOptions& options);
 
