@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "angular_rows.h"
+#include "twist/frames.h"
 
 namespace twist::est {
 
@@ -22,17 +23,6 @@ FlowMeasurement to_measurement(const NormalFlow& f, const Event& e, const Undist
   return m;
 }
 
-Eigen::Matrix<double, 2, 3> motion_A(const Vec2& x) {
-  Eigen::Matrix<double, 2, 3> A;
-  A << -1, 0, x.x(), 0, -1, x.y();
-  return A;
-}
-
-Eigen::Matrix<double, 2, 3> motion_B(const Vec2& x) {
-  Eigen::Matrix<double, 2, 3> B;
-  B << x.x() * x.y(), -(1 + x.x() * x.x()), x.y(), 1 + x.y() * x.y(), -x.x() * x.y(), -x.x();
-  return B;
-}
 namespace detail {
 
 PatchGroups group_by_patch(const FlowMeasurement* f, std::size_t n) {

@@ -43,7 +43,7 @@
 #include <string>
 #include <vector>
 
-#include "twist/est/camera.h"
+#include "twist/camera.h"
 #include "twist/est/normal_flow.h"
 #include "twist/est/loss.h"
 #include "twist/types.h"
@@ -72,10 +72,6 @@ struct FlowMeasurement {
 // cov_n = J^T cov J). The pixel must be valid in the table.
 FlowMeasurement to_measurement(const NormalFlow& f, const Event& e, const UndistortionTable& table,
                                int patch);
-
-// Motion field matrices of DESIGN 2.2.
-Eigen::Matrix<double, 2, 3> motion_A(const Vec2& x);
-Eigen::Matrix<double, 2, 3> motion_B(const Vec2& x);
 
 struct AngularSolveOptions {
   using Loss = RobustLoss;
