@@ -1,20 +1,12 @@
 #include "twist/sim/radar_sim.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <map>
 #include <numeric>
-#include <ostream>
 #include <random>
-#include <sstream>
 #include <thread>
-#include <variant>
 
 #include "twist/error.h"
-#include "twist/io/options.h"
 #include "twist/random.h"
 
 namespace twist::sim {
@@ -22,42 +14,6 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 using O = RadarSimOptions;
-
-// One table of the scalar options: YAML reading and writing both walk it, so a new field is
-// added in one place (noise and preset are handled beside it).
-struct Field {
-  const char* name;
-  std::variant<double O::*, int O::*, bool O::*, std::uint64_t O::*> member;
-};
-const Field kFields[] = {
-    {"index", &O::index},
-    {"dims", &O::dims},
-    {"rate_hz", &O::rate_hz},
-    {"azimuth_fov_deg", &O::azimuth_fov_deg},
-    {"elevation_fov_deg", &O::elevation_fov_deg},
-    {"min_range", &O::min_range},
-    {"max_range", &O::max_range},
-    {"rays", &O::rays},
-    {"spacing_deg", &O::spacing_deg},
-    {"jitter", &O::jitter},
-    {"geom_groups", &O::geom_groups},
-    {"snr_ref_db", &O::snr_ref_db},
-    {"range_exponent", &O::range_exponent},
-    {"incidence_exponent", &O::incidence_exponent},
-    {"snr_noise_db", &O::snr_noise_db},
-    {"detection_model", &O::detection_model},
-    {"snr_threshold_db", &O::snr_threshold_db},
-    {"snr_slope_db", &O::snr_slope_db},
-    {"pd_max", &O::pd_max},
-    {"clutter_rate", &O::clutter_rate},
-    {"clutter_max_range", &O::clutter_max_range},
-    {"clutter_doppler", &O::clutter_doppler},
-    {"clutter_snr_db", &O::clutter_snr_db},
-    {"max_detections", &O::max_detections},
-    {"cap_strongest", &O::cap_strongest},
-    {"threads", &O::threads},
-    {"seed", &O::seed},
-};
 
 // splitmix64 as a counter-based generator, so that a ray's jitter and noise depend on
 // (seed, scan, ray) only, whatever thread handles the ray.
@@ -255,182 +211,7 @@ void parallel_for(std::size_t n, unsigned threads, const Fn& fn) {
   for (auto& th : pool) th.join();
 }
 
-void set_line(const YAML::Node& n, std::map<std::string, int>* lines, const std::string& key) {
-  (*lines)[key] = n.Mark().line + 1;
-}
-
 }  // namespace
-
-// ---------------------------------------------------------------------------------------------
-// Options
-
-RadarSimOptions RadarSimOptions::none() {
-  RadarSimOptions o;
-  o.noise = RadarNoise{};
-  o.snr_noise_db = 0;
-  o.detection_model = false;
-  o.clutter_rate = 0;
-  o.max_detections = 0;
-  return o;
-}
-
-RadarSimOptions RadarSimOptions::realistic() {
-  RadarSimOptions o;
-  o.noise.range = 0.15;
-  o.noise.azimuth = 0.3 * kDeg;
-  o.noise.elevation = 0.5 * kDeg;
-  o.noise.doppler = 0.05;
-  o.snr_noise_db = 2.0;
-  o.detection_model = true;
-  o.pd_max = 0.95;
-  o.clutter_rate = 20.0;
-  o.max_detections = 800;
-  return o;
-}
-
-std::string RadarSimOptions::validate() const {
-  auto bad = [](const char* f, const std::string& why) { return std::string(f) + ": " + why; };
-  auto fin = [](double x) { return std::isfinite(x); };
-  if (dims != 2 && dims != 3) return bad("dims", "must be 2 or 3, got " + std::to_string(dims));
-  if (index < 0) return bad("index", "must be >= 0");
-  if (!fin(rate_hz) || rate_hz <= 0) return bad("rate_hz", "must be > 0");
-  if (!fin(azimuth_fov_deg) || azimuth_fov_deg <= 0 || azimuth_fov_deg > 180)
-    return bad("azimuth_fov_deg", "must be in (0, 180]");
-  if (!fin(elevation_fov_deg) || elevation_fov_deg < 0 || elevation_fov_deg > 90)
-    return bad("elevation_fov_deg", "must be in [0, 90]");
-  if (!fin(min_range) || min_range < 0) return bad("min_range", "must be >= 0");
-  if (!fin(max_range) || max_range <= min_range) return bad("max_range", "must be > min_range");
-  if (!fin(spacing_deg) || spacing_deg < 0) return bad("spacing_deg", "must be >= 0");
-  if (spacing_deg <= 0 && (rays <= 0 || rays > 10000000))
-    return bad("rays", "must be in [1, 1e7] (or set spacing_deg)");
-  if (spacing_deg > 0) {
-    const double n = std::ceil(2 * azimuth_fov_deg / spacing_deg) *
-                     std::max(1.0, std::ceil(2 * std::sin(elevation_fov_deg * kDeg) /
-                                             (spacing_deg * kDeg)));
-    if (n > 1e7) return bad("spacing_deg", "gives more than 1e7 rays per scan");
-  }
-  if (geom_groups < 0 || geom_groups > 63) return bad("geom_groups", "must be a 6-bit mask");
-  if (!fin(noise.range) || noise.range < 0) return bad("noise.range", "must be >= 0");
-  if (!fin(noise.azimuth) || noise.azimuth < 0) return bad("noise.azimuth", "must be >= 0");
-  if (!fin(noise.elevation) || noise.elevation < 0) return bad("noise.elevation", "must be >= 0");
-  if (!fin(noise.doppler) || noise.doppler < 0) return bad("noise.doppler", "must be >= 0");
-  if (!fin(snr_ref_db)) return bad("snr_ref_db", "must be finite");
-  if (!fin(range_exponent) || range_exponent < 0) return bad("range_exponent", "must be >= 0");
-  if (!fin(incidence_exponent) || incidence_exponent < 0)
-    return bad("incidence_exponent", "must be >= 0");
-  if (!fin(snr_noise_db) || snr_noise_db < 0) return bad("snr_noise_db", "must be >= 0");
-  if (!fin(snr_threshold_db)) return bad("snr_threshold_db", "must be finite");
-  if (!fin(snr_slope_db) || snr_slope_db < 0) return bad("snr_slope_db", "must be >= 0");
-  if (!fin(pd_max) || pd_max < 0 || pd_max > 1) return bad("pd_max", "must be in [0, 1]");
-  if (!fin(clutter_rate) || clutter_rate < 0 || clutter_rate > 1e6)
-    return bad("clutter_rate", "must be in [0, 1e6]");
-  if (!fin(clutter_max_range) || clutter_max_range <= min_range)
-    return bad("clutter_max_range", "must be > min_range");
-  if (!fin(clutter_doppler) || clutter_doppler < 0) return bad("clutter_doppler", "must be >= 0");
-  if (!fin(clutter_snr_db) || clutter_snr_db < 0) return bad("clutter_snr_db", "must be >= 0");
-  if (max_detections < 0) return bad("max_detections", "must be >= 0 (0: no cap)");
-  if (threads < 0 || threads > 256) return bad("threads", "must be in [0, 256]");
-  return {};
-}
-
-std::string RadarSimOptions::to_yaml() const {
-  std::ostringstream os;
-  for (const Field& f : kFields) {
-    os << f.name << ": ";
-    std::visit(
-        [&](auto mp) {
-          using T = std::decay_t<decltype(this->*mp)>;
-          if constexpr (std::is_same_v<T, bool>)
-            os << (this->*mp ? "true" : "false");
-          else if constexpr (std::is_floating_point_v<T>)
-            os << io::number_text(this->*mp);
-          else
-            os << this->*mp;
-        },
-        f.member);
-    os << "\n";
-  }
-  os << "noise: {range: " << io::number_text(noise.range) << ", azimuth: " << io::number_text(noise.azimuth)
-     << ", elevation: " << io::number_text(noise.elevation) << ", doppler: " << io::number_text(noise.doppler) << "}\n";
-  return os.str();
-}
-
-std::ostream& operator<<(std::ostream& os, const RadarSimOptions& o) { return os << o.to_yaml(); }
-
-RadarSimOptions RadarSimOptions::from_yaml_string(const std::string& text,
-                                                  const std::string& name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, e.mark.line + 1, "not YAML: " + e.msg);
-  }
-  RadarSimOptions o;
-  if (!root || root.IsNull()) return o;
-  if (!root.IsMap()) throw InputError(name, root.Mark().line + 1, "expected a map of options");
-
-  std::map<std::string, int> lines;  // field -> line, to place validation errors
-  if (const YAML::Node p = root["preset"]) {
-    const std::string preset = p.IsScalar() ? p.Scalar() : "";
-    if (preset == "none")
-      o = none();
-    else if (preset == "realistic")
-      o = realistic();
-    else
-      throw InputError(name, p.Mark().line + 1,
-                       "preset: expected 'none' or 'realistic', got '" + preset + "'");
-  }
-  for (const auto& kv : root) {
-    const std::string key = kv.first.Scalar();
-    const YAML::Node& val = kv.second;
-    const long line = kv.first.Mark().line + 1;
-    if (key == "preset") continue;
-    try {
-      if (key == "noise") {
-        if (!val.IsMap()) throw InputError(name, line, "noise: expected a map");
-        for (const auto& nv : val) {
-          const std::string nk = nv.first.Scalar();
-          double* dst = nk == "range"       ? &o.noise.range
-                        : nk == "azimuth"   ? &o.noise.azimuth
-                        : nk == "elevation" ? &o.noise.elevation
-                        : nk == "doppler"   ? &o.noise.doppler
-                                            : nullptr;
-          if (!dst)
-            throw InputError(name, nv.first.Mark().line + 1,
-                             "unknown key 'noise." + nk +
-                                 "' (expected range, azimuth, elevation, doppler)");
-          *dst = nv.second.as<double>();
-          set_line(nv.first, &lines, "noise." + nk);
-        }
-        continue;
-      }
-      const Field* f = nullptr;
-      for (const Field& c : kFields)
-        if (key == c.name) f = &c;
-      if (!f) throw InputError(name, line, "unknown key '" + key + "'");
-      if (!val.IsScalar()) throw InputError(name, line, key + ": expected a scalar");
-      std::visit([&](auto mp) { o.*mp = val.as<std::decay_t<decltype(o.*mp)>>(); }, f->member);
-      set_line(kv.first, &lines, key);
-    } catch (const YAML::Exception& e) {
-      throw InputError(name, line, key + ": bad value (" + e.msg + ")");
-    }
-  }
-  const std::string err = o.validate();
-  if (!err.empty()) {
-    const auto it = lines.find(err.substr(0, err.find(':')));
-    if (it != lines.end()) throw InputError(name, it->second, err);
-    throw InputError(name, "", err);
-  }
-  return o;
-}
-
-RadarSimOptions RadarSimOptions::from_yaml_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open the radar options file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return from_yaml_string(ss.str(), path);
-}
 
 // ---------------------------------------------------------------------------------------------
 // Free functions
@@ -491,37 +272,22 @@ RadarScan RadarSimulator::scan(const mjModel* m, mjData* d, TimeNs t, const Pose
   return scan_detailed(m, d, t, T_W_S, v_S, w_S, exclude_body, body_vel).scan;
 }
 
-SimulatedScan RadarSimulator::scan_detailed(const mjModel* m, mjData* d, TimeNs t,
-                                            const Pose& T_W_S, const Vec3& v_S, const Vec3& w_S,
-                                            int exclude_body, const BodyVelocityFn& body_vel) {
-  const char* who = "RadarSimulator::scan";
-  if (!m || !d) throw InputError(who, "", "null mjModel or mjData");
-  if (exclude_body < -1 || exclude_body >= m->nbody)
-    throw InputError(who, "", "exclude_body " + std::to_string(exclude_body) +
-                                  " is not a body of the model (nbody " +
-                                  std::to_string(m->nbody) + ", -1 for none)");
-  if (!finite(T_W_S.t) || !T_W_S.q.coeffs().allFinite() ||
-      std::abs(T_W_S.q.norm() - 1.0) > 1e-6)
-    throw InputError(who, "", "T_W_S is not a finite pose with a unit quaternion");
-  if (!finite(v_S) || !finite(w_S)) throw InputError(who, "", "v_S or w_S is not finite");
+namespace {
 
-  const std::uint64_t k = scans_++;
-  const RayAngles ang = angles_of_scan(opt_, n_az_, n_el_, k);
+// Steps 1 and 2 of a scan: each ray's hit (distance, geom, incidence) and the velocity of the
+// hit point in W, MuJoCo's or the world's (body_vel) where it supplies one.
+std::vector<RayHit> cast_rays(const mjModel* m, mjData* d, const RadarSimOptions& opt,
+                              const RayAngles& ang, const Mat3& R_WS, const Vec3& origin,
+                              int exclude_body, unsigned threads, const BodyVelocityFn& body_vel,
+                              const char* who) {
   const std::size_t n = ang.az.size();
-  const Mat3 R_WS = T_W_S.R();
-  const Vec3 origin = T_W_S.t;
-
   // MuJoCo's 6-D velocity of each body at its inertial frame xipos, world axes: (w, v).
   // A point p of the body moves at v + w x (p - xipos); static bodies give exact zeros.
   std::vector<mjtNum> bvel(6 * static_cast<std::size_t>(m->nbody), 0.0);
   for (int b = 1; b < m->nbody; ++b) mj_objectVelocity(m, d, mjOBJ_BODY, b, &bvel[6 * b], 0);
 
   mjtByte groups[mjNGROUP];
-  for (int g = 0; g < mjNGROUP; ++g) groups[g] = (opt_.geom_groups >> g) & 1;
-
-  const unsigned threads = opt_.threads == 0
-                              ? std::max(1u, std::thread::hardware_concurrency())
-                              : static_cast<unsigned>(opt_.threads);
+  for (int g = 0; g < mjNGROUP; ++g) groups[g] = (opt.geom_groups >> g) & 1;
 
   // 1. Geometry, in parallel: hit, incidence, MuJoCo's velocity of the hit point.
   std::vector<RayHit> hits(n);
@@ -531,7 +297,7 @@ SimulatedScan RadarSimulator::scan_detailed(const mjModel* m, mjData* d, TimeNs 
       int g = -1;
       const double dist =
           mj_ray(m, d, origin.data(), dir_W.data(), groups, 1, exclude_body, &g);
-      if (dist < 0 || g < 0 || dist < opt_.min_range || dist > opt_.max_range) continue;
+      if (dist < 0 || g < 0 || dist < opt.min_range || dist > opt.max_range) continue;
       RayHit& h = hits[i];
       h.dist = dist;
       h.geom = g;
@@ -558,11 +324,19 @@ SimulatedScan RadarSimulator::scan_detailed(const mjModel* m, mjData* d, TimeNs 
     }
   }
 
+  return hits;
+}
+
+// Step 3: Doppler, detection and noise of every hit.
+std::vector<RayDetection> detect(const mjModel* m, const RadarSimOptions& opt, const RayAngles& ang,
+                                 const std::vector<RayHit>& hits, const Mat3& R_WS, const Vec3& v_S,
+                                 std::uint64_t k, unsigned threads) {
+  const std::size_t n = ang.az.size();
   // 3. Doppler, detection and noise, in parallel; each ray draws from its own stream.
-  const double A = opt_.azimuth_fov_deg * kDeg;
-  const double E = opt_.elevation_fov_deg * kDeg;
-  const bool planar = opt_.dims == 2;
-  const std::uint64_t noise_key = mix(mix(opt_.seed + 0x7A3D) ^ mix(k));
+  const double A = opt.azimuth_fov_deg * kDeg;
+  const double E = opt.elevation_fov_deg * kDeg;
+  const bool planar = opt.dims == 2;
+  const std::uint64_t noise_key = mix(mix(opt.seed + 0x7A3D) ^ mix(k));
   const Mat3 R_SW = R_WS.transpose();
   std::vector<RayDetection> det(n);
   parallel_for(n, threads, [&](std::size_t i0, std::size_t i1) {
@@ -579,53 +353,48 @@ SimulatedScan RadarSimulator::scan_detailed(const mjModel* m, mjData* d, TimeNs 
       // Range rate of the hit point: d = p_hat^T (u_S - v_S) (DESIGN section 1).
       tr.doppler = ang.dir[i].dot(R_SW * h.u_W - v_S);
       tr.cos_incidence = h.cos_inc;
-      tr.snr_db = radar_snr_db(opt_, h.dist, h.cos_inc);
+      tr.snr_db = radar_snr_db(opt, h.dist, h.cos_inc);
       RayRng rng(mix(noise_key ^ mix(i)));
-      if (opt_.detection_model && !(rng.uniform() < radar_detection_probability(opt_, tr.snr_db))) {
+      if (opt.detection_model && !(rng.uniform() < radar_detection_probability(opt, tr.snr_db))) {
         o.outcome = RayOutcome::kMissed;
         continue;
       }
-      o.r = tr.range + opt_.noise.range * rng.gauss();
-      o.az = tr.azimuth + opt_.noise.azimuth * rng.gauss();
-      o.el = planar ? 0.0 : tr.elevation + opt_.noise.elevation * rng.gauss();
-      o.doppler = tr.doppler + opt_.noise.doppler * rng.gauss();
-      o.snr_db = tr.snr_db + opt_.snr_noise_db * rng.gauss();
+      o.r = tr.range + opt.noise.range * rng.gauss();
+      o.az = tr.azimuth + opt.noise.azimuth * rng.gauss();
+      o.el = planar ? 0.0 : tr.elevation + opt.noise.elevation * rng.gauss();
+      o.doppler = tr.doppler + opt.noise.doppler * rng.gauss();
+      o.snr_db = tr.snr_db + opt.snr_noise_db * rng.gauss();
       // A radar reports nothing outside its field of view and range gates.
-      const bool inside = std::abs(o.az) <= A && std::abs(o.el) <= E && o.r >= opt_.min_range &&
-                          o.r <= opt_.max_range;
+      const bool inside = std::abs(o.az) <= A && std::abs(o.el) <= E && o.r >= opt.min_range &&
+                          o.r <= opt.max_range;
       o.outcome = inside ? RayOutcome::kDetected : RayOutcome::kOutOfFov;
     }
   });
 
-  // 4. Collect in ray order; then false alarms and the cap from the scan's own stream.
-  SimulatedScan out;
-  out.rays = static_cast<int>(n);
-  std::vector<const RayDetection*> keep;
-  for (std::size_t i = 0; i < n; ++i) {
-    const RayDetection& o = det[i];
-    if (o.outcome == RayOutcome::kNone) continue;
-    ++out.hits;
-    if (o.outcome == RayOutcome::kMissed) ++out.missed;
-    if (o.outcome == RayOutcome::kOutOfFov) ++out.out_of_fov;
-    if (o.outcome == RayOutcome::kDetected) keep.push_back(&o);
-  }
-  std::mt19937_64 rng(mix(mix(opt_.seed) ^ mix(k)));
+  return det;
+}
+
+// False alarms of scan k into `clutter` (pointers appended to keep), then the detection cap.
+void clutter_and_cap(const RadarSimOptions& opt, std::uint64_t k, std::vector<RayDetection>& clutter,
+                     std::vector<const RayDetection*>& keep, SimulatedScan& out) {
+  const double A = opt.azimuth_fov_deg * kDeg;
+  const double E = opt.elevation_fov_deg * kDeg;
+  std::mt19937_64 rng(mix(mix(opt.seed) ^ mix(k)));
   std::uniform_real_distribution<double> unif(0.0, 1.0);
 
   // False alarms: uniform over the FoV solid angle and the clutter range, random Doppler.
-  std::vector<RayDetection> clutter;
-  if (opt_.clutter_rate > 0) {
-    out.clutter = std::poisson_distribution<int>(opt_.clutter_rate)(rng);
+  if (opt.clutter_rate > 0) {
+    out.clutter = std::poisson_distribution<int>(opt.clutter_rate)(rng);
     clutter.resize(static_cast<std::size_t>(out.clutter));
     const double S = std::sin(E);
-    const double r_hi = std::min(opt_.clutter_max_range, opt_.max_range);
+    const double r_hi = std::min(opt.clutter_max_range, opt.max_range);
     for (RayDetection& c : clutter) {
       RadarDetectionTruth& tr = c.truth;
       tr.azimuth = A * (2 * unif(rng) - 1);
       tr.elevation = std::asin(S * (2 * unif(rng) - 1));
-      tr.range = opt_.min_range + (r_hi - opt_.min_range) * unif(rng);
-      tr.doppler = opt_.clutter_doppler * (2 * unif(rng) - 1);
-      tr.snr_db = opt_.snr_threshold_db - opt_.clutter_snr_db * std::log1p(-unif(rng));
+      tr.range = opt.min_range + (r_hi - opt.min_range) * unif(rng);
+      tr.doppler = opt.clutter_doppler * (2 * unif(rng) - 1);
+      tr.snr_db = opt.snr_threshold_db - opt.clutter_snr_db * std::log1p(-unif(rng));
       c.r = tr.range, c.az = tr.azimuth, c.el = tr.elevation, c.doppler = tr.doppler;
       c.snr_db = tr.snr_db;
     }
@@ -633,12 +402,12 @@ SimulatedScan RadarSimulator::scan_detailed(const mjModel* m, mjData* d, TimeNs 
   }
 
   // Cap: keep max_detections, the strongest or a uniform subset, in their original order.
-  const std::size_t cap = static_cast<std::size_t>(opt_.max_detections);
+  const std::size_t cap = static_cast<std::size_t>(opt.max_detections);
   const std::size_t nd = keep.size();
   if (cap > 0 && nd > cap) {
     std::vector<std::size_t> idx(nd);
     std::iota(idx.begin(), idx.end(), 0);
-    if (opt_.cap_strongest) {
+    if (opt.cap_strongest) {
       std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
         return keep[a]->snr_db > keep[b]->snr_db;
       });
@@ -653,6 +422,54 @@ SimulatedScan RadarSimulator::scan_detailed(const mjModel* m, mjData* d, TimeNs 
     keep.swap(kept);
     out.capped = static_cast<int>(nd - cap);
   }
+
+}
+
+}  // namespace
+
+SimulatedScan RadarSimulator::scan_detailed(const mjModel* m, mjData* d, TimeNs t,
+                                            const Pose& T_W_S, const Vec3& v_S, const Vec3& w_S,
+                                            int exclude_body, const BodyVelocityFn& body_vel) {
+  const char* who = "RadarSimulator::scan";
+  if (!m || !d) throw InputError(who, "", "null mjModel or mjData");
+  if (exclude_body < -1 || exclude_body >= m->nbody)
+    throw InputError(who, "", "exclude_body " + std::to_string(exclude_body) +
+                                  " is not a body of the model (nbody " +
+                                  std::to_string(m->nbody) + ", -1 for none)");
+  if (!finite(T_W_S.t) || !T_W_S.q.coeffs().allFinite() ||
+      std::abs(T_W_S.q.norm() - 1.0) > 1e-6)
+    throw InputError(who, "", "T_W_S is not a finite pose with a unit quaternion");
+  if (!finite(v_S) || !finite(w_S)) throw InputError(who, "", "v_S or w_S is not finite");
+
+  const std::uint64_t k = scans_++;
+  const RayAngles ang = angles_of_scan(opt_, n_az_, n_el_, k);
+  const std::size_t n = ang.az.size();
+  const Mat3 R_WS = T_W_S.R();
+  const Vec3 origin = T_W_S.t;
+
+  const unsigned threads = opt_.threads == 0
+                              ? std::max(1u, std::thread::hardware_concurrency())
+                              : static_cast<unsigned>(opt_.threads);
+
+  const std::vector<RayHit> hits =
+      cast_rays(m, d, opt_, ang, R_WS, origin, exclude_body, threads, body_vel, who);
+  const std::vector<RayDetection> det = detect(m, opt_, ang, hits, R_WS, v_S, k, threads);
+  const bool planar = opt_.dims == 2;
+
+  // 4. Collect in ray order; then false alarms and the cap from the scan's own stream.
+  SimulatedScan out;
+  out.rays = static_cast<int>(n);
+  std::vector<const RayDetection*> keep;
+  for (std::size_t i = 0; i < n; ++i) {
+    const RayDetection& o = det[i];
+    if (o.outcome == RayOutcome::kNone) continue;
+    ++out.hits;
+    if (o.outcome == RayOutcome::kMissed) ++out.missed;
+    if (o.outcome == RayOutcome::kOutOfFov) ++out.out_of_fov;
+    if (o.outcome == RayOutcome::kDetected) keep.push_back(&o);
+  }
+  std::vector<RayDetection> clutter;
+  clutter_and_cap(opt_, k, clutter, keep, out);
 
   out.scan.t = t;
   out.scan.radar = opt_.index;
