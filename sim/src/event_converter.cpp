@@ -284,17 +284,9 @@ void EventConverter::sort_by_time(TimeNs t0, TimeNs t1) {
   }
 }
 
-void EventConverter::add_frame(TimeNs t, const float* luminance, std::vector<Event>* out) {
-  if (luminance == nullptr) throw InputError("event converter", "frame", "null luminance pointer");
-  if (out == nullptr) throw InputError("event converter", "frame", "null output vector");
-  if (frames_ > 0 && t <= t_prev_) {
-    throw InputError("event converter", "frame " + std::to_string(frames_),
-                     "time " + std::to_string(t) + " ns is not after the previous frame's " +
-                         std::to_string(t_prev_) + " ns");
-  }
+void EventConverter::log_luminance(const float* luminance) {
   const std::size_t n = log_prev_.size();
   const float eps = static_cast<float>(options_.log_eps);
-  // L = log(eps + I), checking the frame before any state changes.
   for (std::size_t i = 0; i < n; ++i) {
     const float I = luminance[i];
     if (!(I >= 0.0f) || !std::isfinite(I)) {
@@ -305,6 +297,98 @@ void EventConverter::add_frame(TimeNs t, const float* luminance, std::vector<Eve
     }
     log_new_[i] = std::log(eps + I);
   }
+}
+
+void EventConverter::fire_pixel(std::size_t i, TimeNs t0, TimeNs t, double dt, std::size_t& j) {
+  const bool have_leak = !leak_.empty();
+  const bool have_hold = !hold_until_.empty();
+  const TimeNs refractory = options_.refractory_ns;
+  const std::size_t nn = noise_.size();
+  const auto w = static_cast<std::uint32_t>(width_);
+  const double L0 = log_prev_[i], L1 = log_new_[i];
+  const double k = have_leak ? double(leak_[i]) : 0.0;
+  const double cp = c_pos_[i], cn = c_neg_[i];
+  double r = ref_[i];
+  const bool held = have_hold && hold_until_[i] > t0;
+  // Between resets, with r the reference at tc:  d(t) = L(t) - r + k (t - tc),
+  // slope s = dL/dt + k; the next crossing of +C+ (s > 0) or -C- (s < 0) is at
+  //   t_x = tc + (+-C - d(tc)) / s.
+  const double sl = (L1 - L0) / dt;
+  const double s = sl + k;
+  const auto x = static_cast<std::uint16_t>(i % w);
+  const auto y = static_cast<std::uint16_t>(i / w);
+  auto L = [&](double tt) { return L0 + sl * tt; };
+  auto emit = [&](double tt, std::int8_t p) {
+    TimeNs te = t0 + static_cast<TimeNs>(tt * 1e9 + 0.5);  // tt >= 0: round to nearest
+    te = std::min(std::max(te, t0), t);
+    frame_events_.push_back({te, x, y, p});
+    return te;
+  };
+  double tc = 0.0;
+  bool done = false;
+  if (held) {
+    const double th = ns_to_s(hold_until_[i] - t0);
+    if (th >= dt) {
+      r = L1;  // held in reset through the whole interval
+      tc = dt;
+      done = true;
+    } else {
+      tc = th;
+      r = L(th);
+    }
+  }
+  while (!done) {
+    while (j < nn && noise_[j].pixel == i && noise_[j].t < tc) ++j;  // dead time eats them
+    const double tn = (j < nn && noise_[j].pixel == i) ? noise_[j].t : kInf;
+    const double d = L(tc) - r;
+    double tx = kInf;
+    std::int8_t p = 0;
+    if (s > 0) {
+      tx = tc + std::max(0.0, (cp - d) / s);
+      p = 1;
+    } else if (s < 0) {
+      tx = tc + std::max(0.0, (-cn - d) / s);
+      p = -1;
+    }
+    TimeNs te;
+    if (tn < tx) {
+      te = emit(tn, noise_[j].p);  // a shot event resets the pixel: r = L(t)
+      ++j;
+      tc = tn;
+      r = L(tn);
+    } else {
+      if (tx > dt) break;
+      te = emit(tx, p);
+      r = r - k * (tx - tc) + (p > 0 ? cp : -cn);  // = L(t_x) up to rounding
+      tc = tx;
+    }
+    if (have_hold) {
+      const TimeNs hu = te + refractory;
+      hold_until_[i] = hu;
+      const double th = ns_to_s(hu - t0);
+      if (th >= dt) {
+        r = L1;
+        tc = dt;
+        break;
+      }
+      tc = th;
+      r = L(th);
+    }
+  }
+  while (j < nn && noise_[j].pixel == i) ++j;
+  ref_[i] = r - k * (dt - tc);
+}
+
+void EventConverter::add_frame(TimeNs t, const float* luminance, std::vector<Event>* out) {
+  if (luminance == nullptr) throw InputError("event converter", "frame", "null luminance pointer");
+  if (out == nullptr) throw InputError("event converter", "frame", "null output vector");
+  if (frames_ > 0 && t <= t_prev_) {
+    throw InputError("event converter", "frame " + std::to_string(frames_),
+                     "time " + std::to_string(t) + " ns is not after the previous frame's " +
+                         std::to_string(t_prev_) + " ns");
+  }
+  log_luminance(luminance);
+  const std::size_t n = log_prev_.size();
   if (frames_ == 0) {
     // The first frame only sets the references (r = L, or below it by the leak phase).
     for (std::size_t i = 0; i < n; ++i) ref_[i] += log_new_[i];
@@ -321,96 +405,25 @@ void EventConverter::add_frame(TimeNs t, const float* luminance, std::vector<Eve
 
   const bool have_leak = !leak_.empty();
   const bool have_hold = !hold_until_.empty();
-  const TimeNs refractory = options_.refractory_ns;
   const std::size_t nn = noise_.size();
   std::size_t j = 0;  // cursor in noise_ (sorted by pixel)
-  const auto w = static_cast<std::uint32_t>(width_);
-
   for (std::size_t i = 0; i < n; ++i) {
-    const double L0 = log_prev_[i], L1 = log_new_[i];
-    const double k = have_leak ? double(leak_[i]) : 0.0;
-    const double cp = c_pos_[i], cn = c_neg_[i];
-    double r = ref_[i];
     const bool noisy = j < nn && noise_[j].pixel == i;
     const bool held = have_hold && hold_until_[i] > t0;
     if (!noisy && !held) {
       // d = L - r is linear in t between frames and starts inside (-C-, C+): when it also
       // ends inside, nothing fired (the common case).
-      const double r1 = r - k * dt;
+      const double L1 = log_new_[i];
+      const double k = have_leak ? double(leak_[i]) : 0.0;
+      const double cp = c_pos_[i], cn = c_neg_[i];
+      const double r1 = ref_[i] - k * dt;
       const double d1 = L1 - r1;
       if (d1 < cp && d1 > -cn) {
         ref_[i] = r1;
         continue;
       }
     }
-
-    // Between resets, with r the reference at tc:  d(t) = L(t) - r + k (t - tc),
-    // slope s = dL/dt + k; the next crossing of +C+ (s > 0) or -C- (s < 0) is at
-    //   t_x = tc + (+-C - d(tc)) / s.
-    const double sl = (L1 - L0) / dt;
-    const double s = sl + k;
-    const auto x = static_cast<std::uint16_t>(i % w);
-    const auto y = static_cast<std::uint16_t>(i / w);
-    auto L = [&](double tt) { return L0 + sl * tt; };
-    auto emit = [&](double tt, std::int8_t p) {
-      TimeNs te = t0 + static_cast<TimeNs>(tt * 1e9 + 0.5);  // tt >= 0: round to nearest
-      te = std::min(std::max(te, t0), t);
-      frame_events_.push_back({te, x, y, p});
-      return te;
-    };
-    double tc = 0.0;
-    bool done = false;
-    if (held) {
-      const double th = ns_to_s(hold_until_[i] - t0);
-      if (th >= dt) {
-        r = L1;  // held in reset through the whole interval
-        tc = dt;
-        done = true;
-      } else {
-        tc = th;
-        r = L(th);
-      }
-    }
-    while (!done) {
-      while (j < nn && noise_[j].pixel == i && noise_[j].t < tc) ++j;  // dead time eats them
-      const double tn = (j < nn && noise_[j].pixel == i) ? noise_[j].t : kInf;
-      const double d = L(tc) - r;
-      double tx = kInf;
-      std::int8_t p = 0;
-      if (s > 0) {
-        tx = tc + std::max(0.0, (cp - d) / s);
-        p = 1;
-      } else if (s < 0) {
-        tx = tc + std::max(0.0, (-cn - d) / s);
-        p = -1;
-      }
-      TimeNs te;
-      if (tn < tx) {
-        te = emit(tn, noise_[j].p);  // a shot event resets the pixel: r = L(t)
-        ++j;
-        tc = tn;
-        r = L(tn);
-      } else {
-        if (tx > dt) break;
-        te = emit(tx, p);
-        r = r - k * (tx - tc) + (p > 0 ? cp : -cn);  // = L(t_x) up to rounding
-        tc = tx;
-      }
-      if (have_hold) {
-        const TimeNs hu = te + refractory;
-        hold_until_[i] = hu;
-        const double th = ns_to_s(hu - t0);
-        if (th >= dt) {
-          r = L1;
-          tc = dt;
-          break;
-        }
-        tc = th;
-        r = L(th);
-      }
-    }
-    while (j < nn && noise_[j].pixel == i) ++j;
-    ref_[i] = r - k * (dt - tc);
+    fire_pixel(i, t0, t, dt, j);
   }
 
   sort_by_time(t0, t);

@@ -102,6 +102,11 @@ class EventConverter {
   };
   void draw_noise(double dt_s);
   void sort_by_time(TimeNs t0, TimeNs t1);
+  // log_new_ = log(eps + I), refusing a negative or non-finite I before any state changes.
+  void log_luminance(const float* luminance);
+  // The events of pixel i between the frames at t0 and t1 (dt seconds apart), the pixel's
+  // shot-noise events at noise_[j..] included (j moves past them).
+  void fire_pixel(std::size_t i, TimeNs t0, TimeNs t1, double dt, std::size_t& j);
 
   int width_ = 0;
   int height_ = 0;
