@@ -181,6 +181,52 @@ std::string block_of_flow(const std::string& flow) {
   return out;
 }
 
+// The trajectory of o in its scene and the world options that fly it.
+Trajectory flight(const GenOptions& o, const std::string& scene_dir, sim::WorldOptions* wo) {
+  wo->scene = o.scene;
+  wo->scene_dir = scene_dir;
+  wo->imu = imu_options(o);
+  TrajectoryOptions to;
+  to.profile = o.profile;
+  to.duration_s = o.duration_ns / 1e9;
+  to.seed = o.seed;
+  to.peak_rate_rad_s = o.peak_rate_rad_s;
+  to.start = scene_start(scene_dir, o.scene, o.profile);
+  Trajectory traj = make_trajectory(to);
+  wo->initial_T_W_B = to.start;
+  return traj;
+}
+
+// The sequence's files into tmp (DIR.partial; events.h5 is written and closed there already),
+// then tmp renamed to out_dir, so that a folder under the final name is always whole.
+void write_files(const GenOptions& o, const fs::path& tmp, const fs::path& out_dir,
+                 const std::optional<CameraCalibration>& camera, const std::optional<RadarCalibration>& radar,
+                 const sim::ImuOptions& imu_opt, const std::vector<RadarScan>& scans,
+                 const std::vector<GroundTruthSample>& gt, const std::vector<ImuSample>& imu) {
+  SequenceInfo info;
+  info.duration_ns = o.duration_ns;
+  info.seed = o.seed;
+  info.scene = o.scene;
+  info.profile = o.profile;
+  info.camera = camera;
+  if (radar) {
+    info.radars.push_back(*radar);
+    io::write_radar_csv(tmp / "radar.csv", scans);
+  }
+  if (o.imu && !imu.empty()) {
+    info.imu = imu_opt.calibration();
+    io::write_imu_csv(tmp / "imu.csv", imu);
+  }
+  io::write_groundtruth_csv(tmp / "groundtruth.csv", gt);
+  std::vector<StampedPose> tum;
+  for (const auto& g : gt) tum.push_back({g.t, g.T_W_B});
+  io::write_tum(tmp / "groundtruth_tum.txt", tum);
+  io::write_sequence_info(tmp / "sequence.yaml", info);
+  fs::remove_all(out_dir);
+  if (out_dir.has_parent_path()) fs::create_directories(out_dir.parent_path());
+  fs::rename(tmp, out_dir);
+}
+
 }  // namespace
 
 const io::Fields<GenOptions>& GenOptions::fields() {
@@ -254,17 +300,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
 
   // --- the world, flying the trajectory ---
   sim::WorldOptions wo;
-  wo.scene = o.scene;
-  wo.scene_dir = scene_dir;
-  wo.imu = imu_options(o);
-  TrajectoryOptions to;
-  to.profile = o.profile;
-  to.duration_s = o.duration_ns / 1e9;
-  to.seed = o.seed;
-  to.peak_rate_rad_s = o.peak_rate_rad_s;
-  to.start = scene_start(scene_dir, o.scene, o.profile);
-  const Trajectory traj = make_trajectory(to);
-  wo.initial_T_W_B = to.start;
+  const Trajectory traj = flight(o, scene_dir, &wo);
   sim::World world(wo, traj.reference);
   const CameraCalibration K = world.camera_calibration();
   const sim::RadarSimOptions ro = radar_options(o);
@@ -361,31 +397,10 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
   sum.peak_rate = motion_stats(gt).ang_max;
 
   // --- files ---
-  SequenceInfo info;
-  info.duration_ns = duration;
-  info.seed = o.seed;
-  info.scene = o.scene;
-  info.profile = o.profile;
-  if (o.events) {
-    writer->close();
-    info.camera = K;
-  }
-  if (o.radar) {
-    info.radars.push_back(sim::radar_calibration(ro, "front", T_B_R));
-    io::write_radar_csv(tmp / "radar.csv", scans);
-  }
-  if (o.imu && !imu.empty()) {
-    info.imu = wo.imu.calibration();
-    io::write_imu_csv(tmp / "imu.csv", imu);
-  }
-  io::write_groundtruth_csv(tmp / "groundtruth.csv", gt);
-  std::vector<StampedPose> tum;
-  for (const auto& g : gt) tum.push_back({g.t, g.T_W_B});
-  io::write_tum(tmp / "groundtruth_tum.txt", tum);
-  io::write_sequence_info(tmp / "sequence.yaml", info);
-  fs::remove_all(out_dir);
-  if (out_dir.has_parent_path()) fs::create_directories(out_dir.parent_path());
-  fs::rename(tmp, out_dir);
+  if (o.events) writer->close();
+  write_files(o, tmp, out_dir, o.events ? std::optional<CameraCalibration>(K) : std::nullopt,
+              o.radar ? std::optional<RadarCalibration>(sim::radar_calibration(ro, "front", T_B_R)) : std::nullopt,
+              wo.imu, scans, gt, imu);
   sum.wall_s = since(wall0);
   return sum;
 }
