@@ -21,14 +21,8 @@
 #include "twist/camera.h"
 #include "twist/est/sae.h"
 #include "twist/types.h"
+#include "twist/io/options_fwd.h"
 
-namespace YAML {
-class Node;
-}
-namespace twist::io {
-template <class S>
-class Fields;
-}
 
 namespace twist::est {
 

@@ -18,14 +18,8 @@
 #include "twist/calibration.h"
 #include "twist/est/radar_ego.h"
 #include "twist/types.h"
+#include "twist/io/options_fwd.h"
 
-namespace YAML {
-class Node;
-}
-namespace twist::io {
-template <class S>
-class Fields;
-}
 
 namespace twist::est {
 

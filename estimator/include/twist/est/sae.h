@@ -9,14 +9,8 @@
 #include <vector>
 
 #include "twist/types.h"
+#include "twist/io/options_fwd.h"
 
-namespace YAML {
-class Node;
-}
-namespace twist::io {
-template <class S>
-class Fields;
-}
 
 namespace twist::est {
 

@@ -33,14 +33,8 @@
 #include "twist/est/loss.h"
 #include "twist/est/measurements.h"
 #include "twist/types.h"
+#include "twist/io/options_fwd.h"
 
-namespace YAML {
-class Node;
-}
-namespace twist::io {
-template <class S>
-class Fields;
-}
 
 namespace twist::est {
 

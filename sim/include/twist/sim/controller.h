@@ -6,10 +6,8 @@
 
 #include "twist/sim/reference.h"
 #include "twist/types.h"
+#include "twist/io/options_fwd.h"
 
-namespace YAML {
-class Node;
-}
 
 namespace twist::io {
 template <class S>

@@ -16,10 +16,8 @@
 
 #include "twist/calibration.h"
 #include "twist/types.h"
+#include "twist/io/options_fwd.h"
 
-namespace YAML {
-class Node;
-}
 namespace twist {
 class UndistortionTable;
 }

@@ -16,10 +16,8 @@
 #include "twist/sim/mujoco_util.h"
 #include "twist/sim/reference.h"
 #include "twist/types.h"
+#include "twist/io/options_fwd.h"
 
-namespace YAML {
-class Node;
-}
 
 namespace twist::sim {
 
