@@ -12,6 +12,7 @@
 #include "twist/error.h"
 #include "twist/est/pipeline.h"
 #include "twist/est/radar_multi.h"
+#include "test_util.h"
 
 namespace twist::io {
 namespace {
@@ -163,7 +164,7 @@ TEST(Options, NumberText) {
 // Each section of the estimator's config: a bad key, a bad value and a wrong type, each reported
 // as file:line: key.path: problem.
 std::string estimator_error(const std::string& yaml) {
-  const auto file = std::filesystem::temp_directory_path() / "twist_test_options.yaml";
+  const auto file = twist::test::temp_dir("twist_test_options") / "config.yaml";
   std::ofstream(file) << yaml;
   try {
     est::EstimatorOptions::from_yaml_file(file);
@@ -239,7 +240,7 @@ TEST(Options, EstimatorPrintReadPrintIsIdentical) {
   o.radar.min_sample_det = 0.1;
   std::ostringstream a;
   o.print(a);
-  const auto file = std::filesystem::temp_directory_path() / "twist_test_options_print.yaml";
+  const auto file = twist::test::temp_dir("twist_test_options_print") / "config.yaml";
   std::ofstream(file) << a.str();
   const auto back = est::EstimatorOptions::from_yaml_file(file);
   std::ostringstream b;

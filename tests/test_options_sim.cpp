@@ -13,6 +13,7 @@
 #include "twist/gen/sequence_gen.h"
 #include "twist/sim/controller.h"
 #include "twist/sim/renderer.h"
+#include "test_util.h"
 
 namespace twist {
 namespace {
@@ -20,7 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string gen_error(const std::string& yaml) {
-  const auto file = fs::temp_directory_path() / "twist_test_options_gen.yaml";
+  const auto file = twist::test::temp_dir("twist_test_options_gen") / "config.yaml";
   std::ofstream(file) << yaml;
   try {
     gen::GenOptions::from_yaml_file(file, gen::GenOptions());
@@ -81,7 +82,7 @@ TEST(OptionsSim, GeneratorPrintReadPrintIsIdentical) {
   o.sampling.lambda_px = 0.25;
   std::ostringstream a;
   o.print(a);
-  const auto file = fs::temp_directory_path() / "twist_test_options_gen_print.yaml";
+  const auto file = twist::test::temp_dir("twist_test_options_gen_print") / "config.yaml";
   std::ofstream(file) << a.str();
   const auto back = gen::GenOptions::from_yaml_file(file, gen::GenOptions());
   std::ostringstream b;

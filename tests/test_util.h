@@ -1,8 +1,11 @@
 // Small helpers shared by the tests (not a unit under test).
 #pragma once
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cctype>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,9 +22,17 @@ inline std::filesystem::path shared_data(const std::string& sub) {
   return std::filesystem::exists(p) ? p : std::filesystem::path();
 }
 
-// A fresh, empty temporary folder for one test.
+// A fresh, empty temporary folder for one test. Named after the running test and the process:
+// ctest -j runs the cases of one file side by side, and a folder shared by two of them was
+// removed under the other's feet.
 inline std::filesystem::path temp_dir(const std::string& name) {
-  auto p = std::filesystem::temp_directory_path() / ("twist_test_" + name);
+  std::string tag = "twist_test_" + name;
+  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info())
+    tag += std::string("_") + info->test_suite_name() + "_" + info->name();
+  tag += "_" + std::to_string(::getpid());
+  for (char& c : tag)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) c = '_';
+  auto p = std::filesystem::temp_directory_path() / tag;
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
