@@ -164,15 +164,7 @@ TEST(Options, NumberText) {
 // Each section of the estimator's config: a bad key, a bad value and a wrong type, each reported
 // as file:line: key.path: problem.
 std::string estimator_error(const std::string& yaml) {
-  const auto file = twist::test::temp_dir("twist_test_options") / "config.yaml";
-  std::ofstream(file) << yaml;
-  try {
-    est::EstimatorOptions::from_yaml_file(file);
-  } catch (const InputError& e) {
-    const std::string w = e.what();
-    return w.substr(w.find(".yaml:") + 5);  // ":line: key.path: problem"
-  }
-  return "no error";
+  return twist::test::config_error(yaml, [](const auto& file) { est::EstimatorOptions::from_yaml_file(file); });
 }
 
 TEST(Options, EstimatorSectionsReportFileLineAndKeyPath) {

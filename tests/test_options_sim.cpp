@@ -21,15 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string gen_error(const std::string& yaml) {
-  const auto file = twist::test::temp_dir("twist_test_options_gen") / "config.yaml";
-  std::ofstream(file) << yaml;
-  try {
-    gen::GenOptions::from_yaml_file(file, gen::GenOptions());
-  } catch (const InputError& e) {
-    const std::string w = e.what();
-    return w.substr(w.find(".yaml:") + 5);
-  }
-  return "no error";
+  return twist::test::config_error(yaml, [](const auto& file) { gen::GenOptions::from_yaml_file(file, gen::GenOptions()); });
 }
 
 TEST(OptionsSim, GeneratorSectionsReportFileLineAndKeyPath) {

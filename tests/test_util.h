@@ -12,6 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include "twist/error.h"
+
 namespace twist::test {
 
 // The folder with the real data slices, or an empty path when it is absent.
@@ -36,6 +38,21 @@ inline std::filesystem::path temp_dir(const std::string& name) {
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
+}
+
+// The ":line: key.path: problem" part of the error that read(file) throws for a config holding
+// `yaml`, or "no error".
+template <class Read>
+std::string config_error(const std::string& yaml, Read read) {
+  const auto file = temp_dir("config_error") / "config.yaml";
+  std::ofstream(file) << yaml;
+  try {
+    read(file);
+  } catch (const twist::InputError& e) {
+    const std::string w = e.what();
+    return w.substr(w.find(".yaml:") + 5);
+  }
+  return "no error";
 }
 
 // The whole text of a file (empty when it cannot be read).

@@ -133,27 +133,27 @@ Pose scene_start(const std::string& scene_dir, const std::string& scene, const s
   }
 }
 
+// The sub-options the config gave, else the preset of the noise level.
+template <class T>
+T given_or_preset(const std::optional<T>& given, const std::string& noise) {
+  return given ? *given : noise == "realistic" ? T::realistic() : T::none();
+}
+
 sim::EventConverterOptions event_options(const GenOptions& o) {
-  sim::EventConverterOptions e = o.event_converter ? *o.event_converter
-                                 : o.noise == "realistic" ? sim::EventConverterOptions::realistic()
-                                                          : sim::EventConverterOptions::none();
+  sim::EventConverterOptions e = given_or_preset(o.event_converter, o.noise);
   e.seed = o.seed;
   return e;
 }
 
 sim::RadarSimOptions radar_options(const GenOptions& o) {
-  sim::RadarSimOptions r = o.radar_sim ? *o.radar_sim
-                           : o.noise == "realistic" ? sim::RadarSimOptions::realistic()
-                                                    : sim::RadarSimOptions::none();
+  sim::RadarSimOptions r = given_or_preset(o.radar_sim, o.noise);
   r.seed = o.seed;
   r.threads = 0;  // both cores; the scan does not depend on the thread count
   return r;
 }
 
 sim::ImuOptions imu_options(const GenOptions& o) {
-  sim::ImuOptions i = o.imu_model ? *o.imu_model
-                      : o.noise == "realistic" ? sim::ImuOptions::realistic()
-                                               : sim::ImuOptions::none();
+  sim::ImuOptions i = given_or_preset(o.imu_model, o.noise);
   i.enabled = o.imu;
   i.seed = o.seed;
   return i;
