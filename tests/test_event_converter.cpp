@@ -755,13 +755,12 @@ TEST(EventConverter, OptionsYamlPresetsAndErrors) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(err("seed: 3\ncontrast: 0.2\n").rfind("events.yaml:2: unknown key 'contrast'", 0), 0u)
+  EXPECT_EQ(err("seed: 3\ncontrast: 0.2\n").rfind("events.yaml:2: event_converter.contrast: unknown key (known: preset,", 0), 0u)
       << err("seed: 3\ncontrast: 0.2\n");
-  EXPECT_EQ(err("quantise_us: maybe\n").rfind("events.yaml:1: quantise_us: cannot read 'maybe'", 0), 0u)
-      << err("quantise_us: maybe\n");
-  EXPECT_EQ(err("seed: 1\n\nhot_pixel_fraction: 2\n").rfind("events.yaml:3: hot_pixel_fraction: must be in [0, 1]", 0), 0u)
-      << err("seed: 1\n\nhot_pixel_fraction: 2\n");
-  EXPECT_NE(err("preset: noisy\n").find("unknown preset 'noisy'"), std::string::npos);
+  EXPECT_EQ(err("quantise_us: maybe\n"), "events.yaml:1: event_converter.quantise_us: expected true or false, read 'maybe'");
+  EXPECT_EQ(err("seed: 1\n\nhot_pixel_fraction: 2\n"), "events.yaml:3: event_converter.hot_pixel_fraction: must be in [0, 1], read 2");
+  EXPECT_EQ(err("refractory_ns: 0.1ms\n"), "no error");  // times take units
+  EXPECT_EQ(err("preset: noisy\n"), "events.yaml:1: event_converter.preset: must be one of none, realistic, read 'noisy'");
   EXPECT_NE(err("- 1\n- 2\n").find("expected a map"), std::string::npos);
 }
 

@@ -98,20 +98,20 @@ TEST(IoSequenceYaml, UnknownKeyIsAnError) {
   const auto dir = test::temp_dir("yaml_unknown");
   const auto f = dir / "sequence.yaml";
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\nraddars: []\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "3", "raddars: unknown key (known: camera, duration_ns, format, generator, imu, profile, radars, scene, seed)");
+  expect_error([&] { io::read_sequence_info(f); }, f, "3", "raddars: unknown key (known: format, duration_ns, seed, scene, profile, camera, radars, imu, generator)");
 }
 
 TEST(IoSequenceYaml, BadValues) {
   const auto dir = test::temp_dir("yaml_bad");
   const auto f = dir / "sequence.yaml";
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\nradars:\n  - name: a\n    dims: 4\n    T_B_S: {q_xyzw: [0,0,0,1], t: [0,0,0]}\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "5", "dims must be 2 or 3");
+  expect_error([&] { io::read_sequence_info(f); }, f, "5", "radars[0].dims: must be in [2, 3], read 4");
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\nradars:\n  - name: a\n    dims: 3\n    T_B_S: {q_xyzw: [0,0,1,1], t: [0,0,0]}\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "6", ".q_xyzw: not a unit quaternion");
+  expect_error([&] { io::read_sequence_info(f); }, f, "6", "radars[0].T_B_S.q_xyzw: expected a unit quaternion [x, y, z, w]");
   write_text(f, "format: twist-sequence/2\nduration_ns: 10\n");
   expect_error([&] { io::read_sequence_info(f); }, f, "1", "unsupported format");
   write_text(f, "format: twist-sequence/1\nduration_ns: 10\ncamera: {width: 3, height: 2, fx: .nan, fy: 1, cx: 0, cy: 0, T_B_S: {q_xyzw: [0,0,0,1], t: [0,0,0]}}\n");
-  expect_error([&] { io::read_sequence_info(f); }, f, "3", "camera.fx: is not finite, read .nan");
+  expect_error([&] { io::read_sequence_info(f); }, f, "3", "camera.fx: must be > 0, read .nan");
 }
 
 TEST(IoSequenceYaml, MissingFile) {

@@ -13,6 +13,7 @@
 #include "twist/gen/sequence_gen.h"
 #include "twist/sim/controller.h"
 #include "twist/sim/renderer.h"
+#include "twist/sim/world.h"
 #include "test_util.h"
 
 namespace twist {
@@ -38,6 +39,15 @@ TEST(OptionsSim, GeneratorSectionsReportFileLineAndKeyPath) {
       {"sampling:\n  bogus: 1\n", ":2: sampling.bogus: unknown key (known: lambda_px, dt_min_ns, dt_max_ns)"},
       {"sampling:\n  lambda_px: 0\n", ":2: sampling.lambda_px: must be > 0, read 0"},
       {"sampling:\n  dt_min_ns: 1.5\n", ":2: sampling.dt_min_ns: expected a time in ns"},
+      {"event_converter:\n  contrast: 1\n", ":2: event_converter.contrast: unknown key (known: preset, contrast_pos, "},
+      {"event_converter:\n  preset: loud\n", ":2: event_converter.preset: must be one of none, realistic, read 'loud'"},
+      {"event_converter:\n  refractory_s: 0.001\n", ":2: event_converter.refractory_s: renamed: use refractory_ns"},
+      {"radar_sim:\n  noise: {speed: 1}\n", ":2: radar_sim.noise.speed: unknown key (known: range, azimuth, elevation, doppler)"},
+      {"radar_sim:\n  rays: 0\n", ":2: radar_sim.rays: must be in [1, 1e7] (or set spacing_deg)"},
+      {"radar_sim:\n  pd_max: 2\n", ":2: radar_sim.pd_max: must be in [0, 1], read 2"},
+      {"imu_model:\n  gyro: 1\n", ":2: imu_model.gyro: unknown key (known: preset, enabled, "},
+      {"imu_model:\n  T_B_S: {q_xyzw: [0, 0, 0, 2]}\n", ":2: imu_model.T_B_S.q_xyzw: expected a unit quaternion [x, y, z, w]"},
+      {"imu_model:\n  rate_hz: 333\n", ":2: imu_model.rate_hz: period 1/rate must be a whole number of nanoseconds"},
   };
   for (const auto& c : cases) {
     const std::string e = gen_error(c.yaml);
@@ -64,6 +74,51 @@ TEST(OptionsSim, ControllerAndRendererSections) {
   EXPECT_EQ(err(renderer, "shadow: true"),
             "r.yaml:1: renderer.shadow: unknown key (known: shadows, reflections, skybox, keep_rgb, trilinear)");
   EXPECT_EQ(err(renderer, "shadows: 3"), "r.yaml:1: renderer.shadows: expected true or false, read '3'");
+}
+
+TEST(OptionsSim, WorldSectionsReportFileLineAndKeyPath) {
+  auto err = [](const char* yaml) {
+    try {
+      sim::WorldOptions::from_yaml(YAML::Load(yaml), "world.yaml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(err("camera: {fovy_deg: 200}"), "world.yaml:1: camera.fovy_deg: must be in (0, 180), read 200");
+  EXPECT_EQ(err("radars: [{name: a, dims: 4}]"), "world.yaml:1: radars[0].dims: must be in [2, 3], read 4");
+  EXPECT_EQ(err("radars: [{name: a}, {nam: b}]").rfind("world.yaml:1: radars[1].nam: unknown key (known: name, dims,", 0), 0u);
+  EXPECT_EQ(err("rig: {inertia: [1, 1, 5]}"), "world.yaml:1: rig.inertia: violates the triangle inequality (no rigid body has it)");
+  EXPECT_EQ(err("render:\n  zfar_m: 0.01\n"), "world.yaml:2: render.zfar_m: must be > znear_m");
+  EXPECT_EQ(err("imu: {preset: cheap}"), "world.yaml:1: imu.preset: must be one of none, realistic, read 'cheap'");
+  EXPECT_EQ(err("timestep_ns: 1ms\ninitial_T_W_B: {t: [0, 0]}\n"),
+            "world.yaml:2: initial_T_W_B.t: expected a list of 3 numbers, read '[0, 0]'");
+  // A world's printed options read back the same.
+  sim::WorldOptions w;
+  w.radars.push_back(sim::WorldOptions::default_radar());
+  w.radars[1].name = "rear";
+  const sim::WorldOptions back = sim::WorldOptions::from_yaml(YAML::Load(w.to_yaml()));
+  EXPECT_EQ(back.to_yaml(), w.to_yaml());
+  EXPECT_EQ(back.radars.size(), 2u);
+}
+
+TEST(OptionsSim, ManifestAndStartsReportFileLineAndKeyPath) {
+  const auto dir = twist::test::temp_dir("options_manifest");
+  auto manifest_error = [&](const std::string& text) {
+    return twist::test::config_error(text, [](const auto& file) { gen::read_manifest(file); });
+  };
+  EXPECT_EQ(manifest_error("sequences:\n  - {name: a, duration: 2}\n").rfind(":2: sequences[0].duration: renamed: use duration_ns", 0), 0u)
+      << manifest_error("sequences:\n  - {name: a, duration: 2}\n");
+  EXPECT_EQ(manifest_error("sequences:\n  - {name: a}\n  - {name: a}\n"), ":3: sequences[1].name: duplicate name 'a'");
+  EXPECT_EQ(manifest_error("sequences:\n  - {scene: room}\n"), ":2: sequences[0].name: a sequence needs a name");
+  EXPECT_EQ(manifest_error("out: x\n"), ":1: sequences: a manifest needs a list 'sequences'");
+  std::ofstream(dir / "starts.yaml") << "room:\n  default: {pos: [0, 0], yaw_deg: 0}\n";
+  try {
+    gen::scene_start(dir.string(), "room", "flip");
+    ADD_FAILURE() << "a 2-D start was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), (dir / "starts.yaml").string() + ":2: room.default.pos: expected a list of 3 numbers, read '[0, 0]'");
+  }
 }
 
 TEST(OptionsSim, GeneratorPrintReadPrintIsIdentical) {

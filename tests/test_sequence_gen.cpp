@@ -91,10 +91,10 @@ TEST(SequenceGen, SameArgumentsSameBytesOtherSeedOtherTrajectory) {
 TEST(SequenceGen, ShardsCoverTheManifestOnce) {
   const auto dir = test::temp_dir("gen_shards");
   std::ofstream(dir / "manifest.yaml") << "out: seqs\nsequences:\n"
-                                          "  - {name: s0, scene: room, profile: spin, duration: 0.2, seed: 1, events: false}\n"
-                                          "  - {name: s1, scene: room, profile: flip, duration: 0.2, seed: 2, events: false}\n"
-                                          "  - {name: s2, scene: room, profile: random, duration: 0.2, seed: 3, events: false}\n"
-                                          "  - {name: s3, scene: room, profile: lissajous, duration: 0.2, seed: 4, events: false}\n";
+                                          "  - {name: s0, scene: room, profile: spin, duration_ns: 0.2s, seed: 1, events: false}\n"
+                                          "  - {name: s1, scene: room, profile: flip, duration_ns: 0.2s, seed: 2, events: false}\n"
+                                          "  - {name: s2, scene: room, profile: random, duration_ns: 0.2s, seed: 3, events: false}\n"
+                                          "  - {name: s3, scene: room, profile: lissajous, duration_ns: 0.2s, seed: 4, events: false}\n";
   std::set<std::string> seen;
   for (int i = 0; i < 2; ++i) {
     const std::string cmd = std::string(TWIST_BIN_DIR) + "/twist-gen -q --manifest " + (dir / "manifest.yaml").string() +
@@ -130,6 +130,6 @@ TEST(SequenceGen, BadOptionsAreRefusedWithoutOutput) {
     read_manifest(dir / "bad.yaml");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.yaml:2: unknown key 'colour'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.yaml:2: sequences[0].colour: unknown key (known: name, scene,"), std::string::npos) << e.what();
   }
 }

@@ -1,6 +1,7 @@
 // LIBS: twist_sim
 // LABELS: sim
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
@@ -627,11 +628,11 @@ TEST(SimRadar, MaxRangeLimitsDetections) {
 
 TEST(SimRadar, OptionsRoundTripThroughYaml) {
   const RadarSimOptions r = RadarSimOptions::realistic();
-  const RadarSimOptions back = RadarSimOptions::from_yaml_string(r.to_yaml());
+  const RadarSimOptions back = RadarSimOptions::from_yaml(YAML::Load(r.to_yaml()));
   EXPECT_EQ(back.to_yaml(), r.to_yaml());
   EXPECT_EQ(back.noise.azimuth, r.noise.azimuth);
-  const RadarSimOptions p = RadarSimOptions::from_yaml_string(
-      "preset: realistic\nrays: 1234\ndims: 2\nnoise: {doppler: 0.2}\n");
+  const RadarSimOptions p = RadarSimOptions::from_yaml(YAML::Load(
+      "preset: realistic\nrays: 1234\ndims: 2\nnoise: {doppler: 0.2}\n"));
   EXPECT_EQ(p.rays, 1234);
   EXPECT_EQ(p.dims, 2);
   EXPECT_EQ(p.noise.doppler, 0.2);
@@ -649,7 +650,7 @@ TEST(SimRadar, OptionsRoundTripThroughYaml) {
 
 static std::string error_of(const std::string& yaml) {
   try {
-    RadarSimOptions::from_yaml_string(yaml, "radar.yaml");
+    RadarSimOptions::from_yaml(YAML::Load(yaml), "radar.yaml", "");
   } catch (const InputError& e) {
     return e.what();
   }
@@ -657,16 +658,24 @@ static std::string error_of(const std::string& yaml) {
 }
 
 TEST(SimRadar, BadOptionsAreRefusedWithTheirName) {
-  EXPECT_EQ(error_of("rays: 10\nfov: 3\n"), "radar.yaml:2: unknown key 'fov'");
-  EXPECT_NE(error_of("rays: ten\n").find("radar.yaml:1: rays: bad value"), std::string::npos);
+  EXPECT_EQ(error_of("rays: 10\nfov: 3\n").rfind("radar.yaml:2: fov: unknown key (known: preset, index,", 0), 0u)
+      << error_of("rays: 10\nfov: 3\n");
+  EXPECT_EQ(error_of("rays: ten\n"), "radar.yaml:1: rays: expected an integer, read 'ten'");
   EXPECT_EQ(error_of("rate_hz: 5\nmax_range: 0.1\n"), "radar.yaml:2: max_range: must be > min_range");
-  EXPECT_NE(error_of("preset: fancy\n").find("preset: expected"), std::string::npos);
-  EXPECT_NE(error_of("noise: {range: 1, speed: 2}\n").find("unknown key 'noise.speed'"),
-            std::string::npos);
-  EXPECT_NE(error_of("noise: {range: -1}\n").find("noise.range: must be >= 0"), std::string::npos);
-  EXPECT_NE(error_of("rays: [1, 2\n").find("radar.yaml:"), std::string::npos);
-  EXPECT_NE(error_of("- 1\n- 2\n").find("expected a map"), std::string::npos);
+  EXPECT_EQ(error_of("preset: fancy\n"), "radar.yaml:1: preset: must be one of none, realistic, read 'fancy'");
+  EXPECT_EQ(error_of("noise: {range: 1, speed: 2}\n").rfind("radar.yaml:1: noise.speed: unknown key (known: range,", 0), 0u);
+  EXPECT_EQ(error_of("noise: {range: -1}\n"), "radar.yaml:1: noise.range: must be >= 0, read -1");
+  EXPECT_EQ(error_of("dims: 4\n"), "radar.yaml:1: dims: must be in [2, 3], read 4");
+  EXPECT_EQ(error_of("- 1\n- 2\n"), "radar.yaml:1: <root>: expected a map of options");
   EXPECT_THROW(RadarSimOptions::from_yaml_file("/nonexistent/radar.yaml"), InputError);
+  const auto dir = twist::test::temp_dir("sim_radar_bad_yaml");
+  std::ofstream(dir / "radar.yaml") << "rate_hz: 5\nrays: [1, 2\n";
+  try {
+    RadarSimOptions::from_yaml_file((dir / "radar.yaml").string());
+    ADD_FAILURE() << "a YAML syntax error was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "radar.yaml").string() + ":"), std::string::npos) << e.what();
+  }
 
   auto refused = [](auto change) {
     RadarSimOptions o;

@@ -496,7 +496,7 @@ TEST(SimWorld, BadOptionsAreRefusedWithTheirName) {
   expect_error("radars: [{name: a, dims: 4}]", "dims");
   expect_error("scene: room\nbogus: 1", "bogus");
   expect_error("camera: {T_B_S: {q_xyzw: [0, 0, 0, 2], t: [0, 0, 0]}}", "unit quaternion");
-  expect_error("rig: {mass: abc}", "wrong type");
+  expect_error("rig: {mass: abc}", "rig.mass: expected a number, read 'abc'");
   const auto dir = test::temp_dir("sim_world_yaml");
   std::ofstream(dir / "w.yaml") << "scene: room\ncamera: {width: -3}\n";
   EXPECT_THROW(WorldOptions::load(dir / "w.yaml"), InputError);

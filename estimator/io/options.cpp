@@ -172,4 +172,14 @@ std::string unknown_key_problem(const std::string& key, const std::vector<std::s
   return "unknown key (known: " + list + ")";
 }
 
+const Fields<Pose>& pose_fields() {
+  static const Fields<Pose> f = Fields<Pose>()
+      .value<Quat, QuatCodec>("q_xyzw", &Pose::q, "", "rotation, unit quaternion [x, y, z, w]")
+      .value<Vec3, ArrayCodec<Vec3, 3>>("t", &Pose::t, "m", "translation")
+      .rule("q_xyzw", [](const Pose& p) { return p.q.coeffs().allFinite() && std::abs(p.q.norm() - 1.0) <= 1e-6; },
+            "must be a unit quaternion")
+      .rule("t", [](const Pose& p) { return p.t.allFinite(); }, "must be finite");
+  return f;
+}
+
 }  // namespace twist::io

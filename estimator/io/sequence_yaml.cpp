@@ -3,7 +3,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <set>
 
 #include "twist/error.h"
 #include "twist/io/options.h"
@@ -13,71 +12,94 @@
 namespace twist::io {
 namespace {
 
-// Errors in the options' form (twist/io/options.h): file:line: key.path: problem.
-struct Ctx {
-  std::string file;
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& problem) const {
-    const long line = n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
-    throw InputError(file, line > 0 ? std::to_string(line) : std::string(), problem);
-  }
-  // The key path of `key` under `where` (the root is "sequence.yaml").
-  static std::string path(const std::string& where, const std::string& key) {
-    return where == "sequence.yaml" ? key : where + "." + key;
-  }
-  void check_keys(const YAML::Node& n, const std::string& where, const std::set<std::string>& allowed) const {
-    if (!n.IsMap()) io::fail(file, n, where, "expected a map");
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      const std::string k = it->first.Scalar();
-      if (!allowed.count(k))
-        io::fail(file, it->first, path(where, k), unknown_key_problem(k, {allowed.begin(), allowed.end()}, {}));
-    }
-  }
-  YAML::Node req(const YAML::Node& n, const std::string& key, const std::string& where) const {
-    YAML::Node c = n[key];
-    if (!c) io::fail(file, n, path(where, key), "missing required key '" + key + "'");
-    return c;
-  }
-  template <class T>
-  T as(const YAML::Node& n, const std::string& what) const {
-    T v{};
-    if (!Codec<T>::read(n, v)) io::fail(file, n, what, "expected " + Codec<T>::type() + ", read '" + node_text(n) + "'");
-    return v;
-  }
-  double num(const YAML::Node& n, const std::string& what) const {
-    const double v = as<double>(n, what);
-    if (!std::isfinite(v)) io::fail(file, n, what, "is not finite, read " + node_text(n));
-    return v;
-  }
-  double positive(const YAML::Node& n, const std::string& what) const {
-    const double v = num(n, what);
-    if (v <= 0) io::fail(file, n, what, "must be > 0, read " + node_text(n));
-    return v;
-  }
-  double nonneg(const YAML::Node& n, const std::string& what) const {
-    const double v = num(n, what);
-    if (v < 0) io::fail(file, n, what, "must be >= 0, read " + node_text(n));
-    return v;
-  }
-  std::vector<double> vec(const YAML::Node& n, std::size_t size, const std::string& what) const {
-    if (!n.IsSequence() || (size && n.size() != size))
-      io::fail(file, n, what, "expected a list of " + (size ? std::to_string(size) + " " : std::string()) +
-                                  "numbers, read '" + node_text(n) + "'");
-    std::vector<double> v;
-    for (const auto& e : n) v.push_back(num(e, what));
-    return v;
-  }
-  Pose pose(const YAML::Node& n, const std::string& where) const {
-    check_keys(n, where, {"q_xyzw", "t"});
-    const auto q = vec(req(n, "q_xyzw", where), 4, where + ".q_xyzw");
-    const auto t = vec(req(n, "t", where), 3, where + ".t");
-    Quat qq(q[3], q[0], q[1], q[2]);
-    const double norm = qq.norm();
-    if (std::abs(norm - 1.0) > 1e-6)
-      io::fail(file, n["q_xyzw"], where + ".q_xyzw", "not a unit quaternion (norm " + number_text(norm) + ")");
-    qq.normalize();
-    return {qq, Vec3(t[0], t[1], t[2])};
-  }
-};
+// The tables of DESIGN section 4 (the options toolkit reads data files too): errors are
+// "file:line: key.path: problem" as for every config.
+const Fields<Distortion>& distortion_fields() {
+  using D = Distortion;
+  static const Fields<D> f = Fields<D>()
+      .value("model", &D::model, "", "none, radtan (k1 k2 p1 p2 [k3]) or equidistant (k1 k2 k3 k4)")
+      .value<std::vector<double>, NumbersCodec>("coeffs", &D::coeffs, "", "the model's coefficients")
+      .required({"model"})
+      .rule("model", [](const D& d) { return d.model == "none" || d.model == "radtan" || d.model == "equidistant"; },
+            "unknown distortion model (none, radtan, equidistant)")
+      .rule("coeffs", [](const D& d) {
+              const auto n = d.coeffs.size();
+              return d.model == "none" ? n == 0 : d.model == "radtan" ? (n == 4 || n == 5) : n == 4;
+            }, "wrong number of coefficients (none: 0, radtan: 4 or 5, equidistant: 4)");
+  return f;
+}
+
+const Fields<CameraCalibration>& camera_fields() {
+  using C = CameraCalibration;
+  static const Fields<C> f = Fields<C>()
+      .value("width", &C::width, "px", "image width", in(1, 65535))
+      .value("height", &C::height, "px", "image height", in(1, 65535))
+      .value("fx", &C::fx, "px", "focal length in x", gt(0))
+      .value("fy", &C::fy, "px", "focal length in y", gt(0))
+      .value("cx", &C::cx, "px", "principal point x ((0, 0): centre of the top-left pixel)", finite())
+      .value("cy", &C::cy, "px", "principal point y", finite())
+      .section("distortion", &C::distortion, distortion_fields(), "lens distortion")
+      .section("T_B_S", &C::T_B_S, pose_fields(), "camera (OpenCV axes) in B")
+      .time("time_offset_ns", &C::time_offset_ns, "a sample stamped t happened at t + offset on the body clock")
+      .required({"width", "height", "fx", "fy", "cx", "cy", "T_B_S"});
+  return f;
+}
+
+const Fields<RadarNoise>& radar_noise_table() {
+  using N = RadarNoise;
+  static const Fields<N> f = Fields<N>()
+      .value("range", &N::range, "m", "1-sigma range noise", ge(0))
+      .value("azimuth", &N::azimuth, "rad", "1-sigma azimuth noise", ge(0))
+      .value("elevation", &N::elevation, "rad", "1-sigma elevation noise", ge(0))
+      .value("doppler", &N::doppler, "m/s", "1-sigma Doppler noise", ge(0));
+  return f;
+}
+
+const Fields<RadarCalibration>& radar_fields() {
+  using R = RadarCalibration;
+  static const Fields<R> f = Fields<R>()
+      .value("name", &R::name, "", "radar name")
+      .value("dims", &R::dims, "", "3, or 2 (automotive)", in(2, 3))
+      .section("T_B_S", &R::T_B_S, pose_fields(), "radar frame in B")
+      .time("time_offset_ns", &R::time_offset_ns, "a sample stamped t happened at t + offset on the body clock")
+      .section("noise", &R::noise, radar_noise_table(), "1-sigma measurement noise")
+      .required({"name", "dims", "T_B_S"});
+  return f;
+}
+
+const Fields<ImuCalibration>& imu_fields() {
+  using I = ImuCalibration;
+  static const Fields<I> f = Fields<I>()
+      .section("T_B_S", &I::T_B_S, pose_fields(), "IMU frame in B")
+      .value("rate_hz", &I::rate_hz, "Hz", "sample rate", gt(0))
+      .value("gyro_noise", &I::gyro_noise, "rad/s/sqrt(Hz)", "gyroscope noise density", ge(0))
+      .value("acc_noise", &I::acc_noise, "m/s^2/sqrt(Hz)", "accelerometer noise density", ge(0))
+      .value("gyro_bias_rw", &I::gyro_bias_rw, "rad/s^2/sqrt(Hz)", "gyroscope bias random walk", ge(0))
+      .value("acc_bias_rw", &I::acc_bias_rw, "m/s^3/sqrt(Hz)", "accelerometer bias random walk", ge(0));
+  return f;
+}
+
+CameraCalibration camera_of(const SequenceInfo& s) { return s.camera.value_or(CameraCalibration{}); }
+ImuCalibration imu_of(const SequenceInfo& s) { return s.imu.value_or(ImuCalibration{}); }
+RadarCalibration no_radar() { return RadarCalibration{}; }
+
+const Fields<SequenceInfo>& sequence_fields() {
+  using S = SequenceInfo;
+  static const Fields<S> f = Fields<S>()
+      .value("format", &S::format, "", "twist-sequence/1")
+      .rule("format", [](const S& s) { return s.format == "twist-sequence/1"; },
+            "unsupported format (expected twist-sequence/1)")
+      .time("duration_ns", &S::duration_ns, "length of the sequence", ge(0))
+      .value("seed", &S::seed, "", "generator seed")
+      .value("scene", &S::scene, "", "generator scene")
+      .value("profile", &S::profile, "", "generator profile")
+      .optional_section("camera", &S::camera, camera_fields(), &camera_of, "the event camera")
+      .list<RadarCalibration>("radars", &S::radars, radar_fields(), &no_radar, "the radars")
+      .optional_section("imu", &S::imu, imu_fields(), &imu_of, "the IMU")
+      .ignored("generator", "free-form notes of the tool that wrote the sequence")
+      .required({"format", "duration_ns"});
+  return f;
+}
 
 YAML::Node pose_node(const Pose& p) {
   YAML::Node n;
@@ -91,94 +113,11 @@ YAML::Node pose_node(const Pose& p) {
 }  // namespace
 
 SequenceInfo read_sequence_info(const fs::path& file) {
-  Ctx c{file.string()};
-  if (!fs::exists(file)) throw InputError(c.file, "", "file does not exist");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file.string());
-  } catch (const YAML::ParserException& e) {
-    throw InputError(c.file, e.mark.line + 1, "YAML syntax error: " + e.msg);
-  } catch (const YAML::Exception& e) {
-    throw InputError(c.file, "", e.what());
-  }
-  if (!root.IsMap()) throw InputError(c.file, 1, "expected a YAML map");
-  c.check_keys(root, "sequence.yaml", {"format", "duration_ns", "seed", "scene", "profile", "camera", "radars", "imu", "generator"});
-
+  const YAML::Node root = load_yaml_file(file);
+  if (!root.IsMap()) throw InputError(file.string(), 1, "expected a YAML map");
   SequenceInfo info;
-  info.format = c.as<std::string>(c.req(root, "format", "sequence.yaml"), "format");
-  if (info.format != "twist-sequence/1") c.fail(root["format"], "unsupported format '" + info.format + "' (expected twist-sequence/1)");
-  const YAML::Node dur = c.req(root, "duration_ns", "sequence.yaml");
-  info.duration_ns = c.as<std::int64_t>(dur, "duration_ns");
-  if (info.duration_ns < 0) c.fail(dur, "duration_ns must not be negative");
-  if (root["seed"]) info.seed = c.as<std::uint64_t>(root["seed"], "seed");
-  if (root["scene"]) info.scene = c.as<std::string>(root["scene"], "scene");
-  if (root["profile"]) info.profile = c.as<std::string>(root["profile"], "profile");
-
-  if (const YAML::Node cam = root["camera"]) {
-    c.check_keys(cam, "camera", {"width", "height", "fx", "fy", "cx", "cy", "distortion", "T_B_S", "time_offset_ns"});
-    CameraCalibration k;
-    k.width = c.as<int>(c.req(cam, "width", "camera"), "camera.width");
-    k.height = c.as<int>(c.req(cam, "height", "camera"), "camera.height");
-    if (k.width <= 0 || k.width > 65535) c.fail(cam["width"], "camera.width must be in 1..65535");
-    if (k.height <= 0 || k.height > 65535) c.fail(cam["height"], "camera.height must be in 1..65535");
-    k.fx = c.positive(c.req(cam, "fx", "camera"), "camera.fx");
-    k.fy = c.positive(c.req(cam, "fy", "camera"), "camera.fy");
-    k.cx = c.num(c.req(cam, "cx", "camera"), "camera.cx");
-    k.cy = c.num(c.req(cam, "cy", "camera"), "camera.cy");
-    if (const YAML::Node d = cam["distortion"]) {
-      c.check_keys(d, "camera.distortion", {"model", "coeffs"});
-      k.distortion.model = c.as<std::string>(c.req(d, "model", "camera.distortion"), "camera.distortion.model");
-      if (d["coeffs"]) k.distortion.coeffs = c.vec(d["coeffs"], 0, "camera.distortion.coeffs");
-      const auto n = k.distortion.coeffs.size();
-      if (k.distortion.model == "none") {
-        if (n != 0) c.fail(d["coeffs"], "distortion model none takes no coefficients");
-      } else if (k.distortion.model == "radtan") {
-        if (n != 4 && n != 5) c.fail(d, "radtan distortion needs 4 or 5 coefficients (k1 k2 p1 p2 [k3])");
-      } else if (k.distortion.model == "equidistant") {
-        if (n != 4) c.fail(d, "equidistant distortion needs 4 coefficients (k1 k2 k3 k4)");
-      } else {
-        c.fail(d["model"], "unknown distortion model '" + k.distortion.model + "' (none, radtan, equidistant)");
-      }
-    }
-    k.T_B_S = c.pose(c.req(cam, "T_B_S", "camera"), "camera.T_B_S");
-    if (cam["time_offset_ns"]) k.time_offset_ns = c.as<std::int64_t>(cam["time_offset_ns"], "camera.time_offset_ns");
-    info.camera = k;
-  }
-
-  if (const YAML::Node radars = root["radars"]) {
-    if (!radars.IsSequence()) c.fail(radars, "radars must be a list");
-    for (std::size_t i = 0; i < radars.size(); ++i) {
-      const YAML::Node r = radars[i];
-      const std::string where = "radars[" + std::to_string(i) + "]";
-      c.check_keys(r, where, {"name", "dims", "T_B_S", "time_offset_ns", "noise"});
-      RadarCalibration rc;
-      rc.name = c.as<std::string>(c.req(r, "name", where), where + ".name");
-      rc.dims = c.as<int>(c.req(r, "dims", where), where + ".dims");
-      if (rc.dims != 2 && rc.dims != 3) c.fail(r["dims"], where + ".dims must be 2 or 3");
-      rc.T_B_S = c.pose(c.req(r, "T_B_S", where), where + ".T_B_S");
-      if (r["time_offset_ns"]) rc.time_offset_ns = c.as<std::int64_t>(r["time_offset_ns"], where + ".time_offset_ns");
-      if (const YAML::Node n = r["noise"]) {
-        c.check_keys(n, where + ".noise", {"range", "azimuth", "elevation", "doppler"});
-        if (n["range"]) rc.noise.range = c.nonneg(n["range"], where + ".noise.range");
-        if (n["azimuth"]) rc.noise.azimuth = c.nonneg(n["azimuth"], where + ".noise.azimuth");
-        if (n["elevation"]) rc.noise.elevation = c.nonneg(n["elevation"], where + ".noise.elevation");
-        if (n["doppler"]) rc.noise.doppler = c.nonneg(n["doppler"], where + ".noise.doppler");
-      }
-      info.radars.push_back(rc);
-    }
-  }
-
-  if (const YAML::Node imu = root["imu"]) {
-    c.check_keys(imu, "imu", {"T_B_S", "rate_hz", "gyro_noise", "acc_noise", "gyro_bias_rw", "acc_bias_rw"});
-    ImuCalibration ic;
-    if (imu["T_B_S"]) ic.T_B_S = c.pose(imu["T_B_S"], "imu.T_B_S");
-    if (imu["rate_hz"]) ic.rate_hz = c.positive(imu["rate_hz"], "imu.rate_hz");
-    if (imu["gyro_noise"]) ic.gyro_noise = c.nonneg(imu["gyro_noise"], "imu.gyro_noise");
-    if (imu["acc_noise"]) ic.acc_noise = c.nonneg(imu["acc_noise"], "imu.acc_noise");
-    if (imu["gyro_bias_rw"]) ic.gyro_bias_rw = c.nonneg(imu["gyro_bias_rw"], "imu.gyro_bias_rw");
-    if (imu["acc_bias_rw"]) ic.acc_bias_rw = c.nonneg(imu["acc_bias_rw"], "imu.acc_bias_rw");
-    info.imu = ic;
-  }
+  info.format.clear();  // required: no default
+  sequence_fields().read(root, info, file.string(), "");
   return info;
 }
 

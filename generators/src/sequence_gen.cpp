@@ -29,15 +29,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-YAML::Node load_yaml(const fs::path& file) {
-  if (!fs::exists(file)) throw InputError(file.string(), "", "file does not exist");
-  try {
-    return YAML::LoadFile(file.string());
-  } catch (const YAML::ParserException& e) {
-    throw InputError(file.string(), e.mark.line + 1, "YAML syntax error: " + e.msg);
-  }
-}
-
 // Preview images: the rendered frame, the events of the next 10 ms over it, radar points.
 class Preview {
  public:
@@ -116,21 +107,28 @@ std::vector<std::string> scene_names(const std::string& scene_dir) {
   return out;
 }
 
+namespace {
+struct Start {
+  Vec3 pos = Vec3::Zero();
+  double yaw_deg = 0;
+};
+}  // namespace
+
 Pose scene_start(const std::string& scene_dir, const std::string& scene, const std::string& profile) {
+  static const io::Fields<Start> table = io::Fields<Start>()
+      .value<Vec3, io::ArrayCodec<Vec3, 3>>("pos", &Start::pos, "m", "position of B in the world", io::Check{})
+      .value("yaw_deg", &Start::yaw_deg, "deg", "heading about +z", io::finite());
   const fs::path file = fs::path(scene_dir.empty() ? default_scene_dir() : scene_dir) / "starts.yaml";
-  const YAML::Node root = load_yaml(file);
+  const YAML::Node root = io::load_yaml_file(file);
+  if (!root.IsMap()) io::fail(file.string(), root, "<root>", "expected a map of scenes");
   const YAML::Node s = root[scene];
-  if (!s) throw InputError(file.string(), "", "no start pose for scene '" + scene + "'");
-  YAML::Node e = s[profile] ? s[profile] : s["default"];
-  if (!e) throw InputError(file.string(), s.Mark().line + 1, "scene '" + scene + "' has no start for '" + profile + "' and no default");
-  try {
-    const auto p = e["pos"].as<std::vector<double>>();
-    if (p.size() != 3) throw InputError(file.string(), e.Mark().line + 1, "pos must have 3 values");
-    const double yaw = e["yaw_deg"] ? e["yaw_deg"].as<double>() * M_PI / 180 : 0.0;
-    return {Quat(Eigen::AngleAxisd(yaw, Vec3::UnitZ())), Vec3(p[0], p[1], p[2])};
-  } catch (const YAML::Exception& ex) {
-    throw InputError(file.string(), ex.mark.line + 1, "bad start pose: " + ex.msg);
-  }
+  if (!s) io::fail(file.string(), root, scene, "no start pose for scene '" + scene + "'");
+  if (!s.IsMap()) io::fail(file.string(), s, scene, "expected a map of profiles");
+  const std::string key = s[profile] ? profile : "default";
+  if (!s[key]) io::fail(file.string(), s, scene, "no start for '" + profile + "' and no default");
+  const Start st = io::read_options(table, s[key], file.string(), scene + "." + key);
+  if (!st.pos.allFinite()) io::fail(file.string(), s[key]["pos"], scene + "." + key + ".pos", "must be finite");
+  return {Quat(Eigen::AngleAxisd(st.yaw_deg * M_PI / 180, Vec3::UnitZ())), st.pos};
 }
 
 // The sub-options the config gave, else the preset of the noise level.
@@ -160,26 +158,6 @@ sim::ImuOptions imu_options(const GenOptions& o) {
 }
 
 namespace {
-
-// Writes a section's own YAML (block lines or a flow map) under its key.
-void print_block(std::ostream& os, const std::string& text, int indent) {
-  const std::string pad(static_cast<std::size_t>(indent), ' ');
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);)
-    if (!line.empty()) os << pad << line << "\n";
-}
-
-// The flow map of a part's options as block lines (its own parsers read either).
-std::string block_of_flow(const std::string& flow) {
-  const YAML::Node n = YAML::Load(flow);
-  std::string out;
-  for (const auto& kv : n) {
-    YAML::Emitter e;
-    e << YAML::Flow << kv.second;
-    out += kv.first.Scalar() + ": " + e.c_str() + "\n";
-  }
-  return out;
-}
 
 // The trajectory of o in its scene and the world options that fly it.
 Trajectory flight(const GenOptions& o, const std::string& scene_dir, sim::WorldOptions* wo) {
@@ -246,25 +224,12 @@ const io::Fields<GenOptions>& GenOptions::fields() {
       .value("imu", &S::imu, "", "write imu.csv")
       .value("preview_frames", &S::preview_frames, "", "PNGs of frames, events and radar points (0: none)", io::ge(0))
       .section("sampling", &S::sampling, sim::AdaptiveSamplingOptions::fields(), "frame times from the predicted flow")
-      .custom("event_converter", "frames to events (replaces the noise preset)",
-              [](const YAML::Node& n, S& o, const std::string& file, const std::string&) {
-                o.event_converter = sim::EventConverterOptions::from_yaml(n, file);
-              },
-              [](std::ostream& os, const S& o, int indent) { print_block(os, sim::to_yaml(event_options(o)), indent); })
-      .custom("radar_sim", "radar ray casting (replaces the noise preset)",
-              [](const YAML::Node& n, S& o, const std::string& file, const std::string&) {
-                YAML::Emitter e;
-                e << n;
-                o.radar_sim = sim::RadarSimOptions::from_yaml_string(e.c_str(), file + " radar_sim");
-              },
-              [](std::ostream& os, const S& o, int indent) { print_block(os, radar_options(o).to_yaml(), indent); })
-      .custom("imu_model", "IMU noise model (replaces the noise preset)",
-              [](const YAML::Node& n, S& o, const std::string& file, const std::string&) {
-                o.imu_model = sim::ImuOptions::from_yaml(n, file);
-              },
-              [](std::ostream& os, const S& o, int indent) {
-                print_block(os, block_of_flow(imu_options(o).to_yaml()), indent);
-              });
+      .optional_section("event_converter", &S::event_converter, sim::EventConverterOptions::fields(), &event_options,
+                        "frames to events (replaces the noise preset)")
+      .optional_section("radar_sim", &S::radar_sim, sim::RadarSimOptions::fields(), &radar_options,
+                        "radar ray casting (replaces the noise preset)")
+      .optional_section("imu_model", &S::imu_model, sim::ImuOptions::fields(), &imu_options,
+                        "IMU noise model (replaces the noise preset)");
   return f;
 }
 
@@ -405,43 +370,46 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
   return sum;
 }
 
+namespace {
+
+// One manifest entry: a name beside the generator's own keys (scene, profile, duration_ns, ...).
+const io::Fields<ManifestEntry>& entry_fields() {
+  using E = ManifestEntry;
+  static const io::Fields<E> f = io::Fields<E>()
+      .value("name", &E::name, "", "folder under out (no '/')")
+      .rule("name", [](const E& e) { return !e.name.empty(); }, "a sequence needs a name")
+      .rule("name", [](const E& e) { return e.name.find('/') == std::string::npos; }, "must not contain '/'")
+      .include(&E::options, GenOptions::fields());
+  return f;
+}
+
+struct ManifestFile {
+  std::string out = "sequences";
+  std::vector<ManifestEntry> sequences;
+};
+
+}  // namespace
+
 Manifest read_manifest(const fs::path& file, const GenOptions& base) {
-  const YAML::Node root = load_yaml(file);
+  // Built per call: each entry starts from `base` (the command line's options).
+  const io::Fields<ManifestFile> table = io::Fields<ManifestFile>()
+      .value("out", &ManifestFile::out, "", "output folder, relative to the manifest's folder unless absolute")
+      .list<ManifestEntry>("sequences", &ManifestFile::sequences, entry_fields(),
+                           [&base] { return ManifestEntry{"", base}; }, "the sequences");
+  const YAML::Node root = io::load_yaml_file(file);
+  ManifestFile mf;
+  table.read(root, mf, file.string(), "");
+  if (!root["sequences"]) io::fail(file.string(), root, "sequences", "a manifest needs a list 'sequences'");
   Manifest m;
-  if (!root.IsMap() || !root["sequences"] || !root["sequences"].IsSequence()) {
-    throw InputError(file.string(), 1, "a manifest is a map with a list 'sequences' (and 'out')");
-  }
-  m.out = root["out"] ? fs::path(root["out"].as<std::string>()) : fs::path("sequences");
+  m.out = mf.out;
   if (m.out.is_relative()) m.out = file.parent_path() / m.out;
   std::set<std::string> names;
-  for (const auto& e : root["sequences"]) {
-    const long line = e.Mark().line + 1;
-    if (!e.IsMap()) throw InputError(file.string(), line, "each sequence is a map");
-    ManifestEntry me;
-    me.options = base;
-    for (auto it = e.begin(); it != e.end(); ++it) {
-      const std::string k = it->first.as<std::string>();
-      const YAML::Node v = it->second;
-      try {
-        if (k == "name") me.name = v.as<std::string>();
-        else if (k == "scene") me.options.scene = v.as<std::string>();
-        else if (k == "profile") me.options.profile = v.as<std::string>();
-        else if (k == "duration") me.options.duration_ns = s_to_ns(v.as<double>());  // s, as on the command line
-        else if (k == "seed") me.options.seed = v.as<std::uint64_t>();
-        else if (k == "peak_rate") me.options.peak_rate_rad_s = v.as<double>();
-        else if (k == "noise") me.options.noise = v.as<std::string>();
-        else if (k == "events") me.options.events = v.as<bool>();
-        else if (k == "radar") me.options.radar = v.as<bool>();
-        else throw InputError(file.string(), it->first.Mark().line + 1, "unknown key '" + k + "' in a sequence");
-      } catch (const YAML::Exception& ex) {
-        throw InputError(file.string(), v.Mark().line + 1, "bad value for '" + k + "': " + ex.msg);
-      }
-    }
-    if (me.name.empty()) throw InputError(file.string(), line, "a sequence needs a name");
-    if (me.name.find('/') != std::string::npos) throw InputError(file.string(), line, "a name must not contain '/'");
-    if (!names.insert(me.name).second) throw InputError(file.string(), line, "duplicate name '" + me.name + "'");
-    m.entries.push_back(me);
+  for (std::size_t i = 0; i < mf.sequences.size(); ++i) {
+    if (!names.insert(mf.sequences[i].name).second)
+      io::fail(file.string(), root["sequences"][i]["name"], "sequences[" + std::to_string(i) + "].name",
+               "duplicate name '" + mf.sequences[i].name + "'");
   }
+  m.entries = std::move(mf.sequences);
   return m;
 }
 

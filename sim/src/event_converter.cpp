@@ -11,36 +11,13 @@
 #include <utility>
 
 #include "twist/error.h"
-#include "yaml_fields.h"
+#include "twist/io/options.h"
 #include "twist/camera.h"
 
 namespace twist::sim {
 namespace {
 
-const char* const kOptions = "event converter options";
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-using detail::num;
-
-using detail::Problem;
-
-Problem check(const EventConverterOptions& o) {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  auto nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
-  if (!positive(o.contrast_pos)) return {"contrast_pos", "must be finite and > 0, got " + num(o.contrast_pos)};
-  if (!positive(o.contrast_neg)) return {"contrast_neg", "must be finite and > 0, got " + num(o.contrast_neg)};
-  if (!nonneg(o.contrast_sigma)) return {"contrast_sigma", "must be finite and >= 0, got " + num(o.contrast_sigma)};
-  if (!positive(o.contrast_min)) return {"contrast_min", "must be finite and > 0, got " + num(o.contrast_min)};
-  if (o.refractory_ns < 0) return {"refractory_ns", "must be >= 0, got " + std::to_string(o.refractory_ns)};
-  if (!nonneg(o.shot_noise_rate_hz)) return {"shot_noise_rate_hz", "must be finite and >= 0, got " + num(o.shot_noise_rate_hz)};
-  if (!nonneg(o.leak_rate_hz)) return {"leak_rate_hz", "must be finite and >= 0, got " + num(o.leak_rate_hz)};
-  if (!(o.hot_pixel_fraction >= 0 && o.hot_pixel_fraction <= 1)) {
-    return {"hot_pixel_fraction", "must be in [0, 1], got " + num(o.hot_pixel_fraction)};
-  }
-  if (!nonneg(o.hot_pixel_rate_hz)) return {"hot_pixel_rate_hz", "must be finite and >= 0, got " + num(o.hot_pixel_rate_hz)};
-  if (!positive(o.log_eps)) return {"log_eps", "must be finite and > 0, got " + num(o.log_eps)};
-  return {};
-}
 
 // Floor to a whole microsecond (also for negative times).
 TimeNs floor_us(TimeNs t) {
@@ -78,72 +55,35 @@ EventConverterOptions EventConverterOptions::realistic() {
   return o;
 }
 
-void validate(const EventConverterOptions& o) {
-  const Problem p = check(o);
-  if (!p.field.empty()) throw InputError(kOptions, p.field, p.what);
+const io::Fields<EventConverterOptions>& EventConverterOptions::fields() {
+  using S = EventConverterOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .preset("preset", {{"none", &S::none}, {"realistic", &S::realistic}})
+      .value("contrast_pos", &S::contrast_pos, "log", "C+: log-intensity rise that fires an ON event", io::gt(0))
+      .value("contrast_neg", &S::contrast_neg, "log", "C-: log-intensity fall that fires an OFF event", io::gt(0))
+      .value("contrast_sigma", &S::contrast_sigma, "log", "per-pixel threshold mismatch, fixed at start", io::ge(0))
+      .value("contrast_min", &S::contrast_min, "log", "floor of a drawn threshold", io::gt(0))
+      .time("refractory_ns", &S::refractory_ns, "dead time of a pixel after each of its events", io::ge(0))
+      .value("shot_noise_rate_hz", &S::shot_noise_rate_hz, "Hz", "per pixel, ON + OFF, Poisson", io::ge(0))
+      .value("leak_rate_hz", &S::leak_rate_hz, "Hz", "per pixel: ON rate of a static pixel from leakage", io::ge(0))
+      .value("hot_pixel_fraction", &S::hot_pixel_fraction, "", "fraction of pixels that are hot", io::in(0, 1))
+      .value("hot_pixel_rate_hz", &S::hot_pixel_rate_hz, "Hz", "extra ON rate of a hot pixel", io::ge(0))
+      .value("log_eps", &S::log_eps, "", "eps of L = log(eps + I)", io::gt(0))
+      .value("quantise_us", &S::quantise_us, "", "floor timestamps to whole microseconds")
+      .value("seed", &S::seed, "", "seeds thresholds, hot pixels, leak phases and noise");
+  return f;
 }
 
-EventConverterOptions EventConverterOptions::from_yaml(const YAML::Node& node,
-                                                       const std::string& source) {
-  EventConverterOptions o;
-  if (!node || node.IsNull()) return o;
-  if (!node.IsMap()) throw InputError(source, node.Mark().line + 1, "expected a map of options");
-  // The preset first, wherever it is written, so that the other keys override it.
-  if (const YAML::Node p = node["preset"]) {
-    const std::string name = p.IsScalar() ? p.Scalar() : std::string();
-    if (name == "none") {
-      o = none();
-    } else if (name == "realistic") {
-      o = realistic();
-    } else {
-      throw InputError(source, p.Mark().line + 1,
-                       "preset: unknown preset '" + name + "' (expected none or realistic)");
-    }
-  }
-  detail::KeyLines lines;  // for errors found after reading
-  for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
-    const YAML::Node& v = kv.second;
-    lines.emplace_back(key, kv.first.Mark().line + 1);
-    if (key == "preset") continue;
-    if (key == "contrast_pos") o.contrast_pos = detail::read_field<double>(v, key, source);
-    else if (key == "contrast_neg") o.contrast_neg = detail::read_field<double>(v, key, source);
-    else if (key == "contrast_sigma") o.contrast_sigma = detail::read_field<double>(v, key, source);
-    else if (key == "contrast_min") o.contrast_min = detail::read_field<double>(v, key, source);
-    else if (key == "refractory_ns") o.refractory_ns = detail::read_field<TimeNs>(v, key, source);
-    else if (key == "shot_noise_rate_hz") o.shot_noise_rate_hz = detail::read_field<double>(v, key, source);
-    else if (key == "leak_rate_hz") o.leak_rate_hz = detail::read_field<double>(v, key, source);
-    else if (key == "hot_pixel_fraction") o.hot_pixel_fraction = detail::read_field<double>(v, key, source);
-    else if (key == "hot_pixel_rate_hz") o.hot_pixel_rate_hz = detail::read_field<double>(v, key, source);
-    else if (key == "log_eps") o.log_eps = detail::read_field<double>(v, key, source);
-    else if (key == "quantise_us") o.quantise_us = detail::read_field<bool>(v, key, source);
-    else if (key == "seed") o.seed = detail::read_field<std::uint64_t>(v, key, source);
-    else {
-      throw InputError(source, kv.first.Mark().line + 1,
-                       "unknown key '" + key +
-                           "' (expected preset, contrast_pos, contrast_neg, contrast_sigma, "
-                           "contrast_min, refractory_ns, shot_noise_rate_hz, leak_rate_hz, "
-                           "hot_pixel_fraction, hot_pixel_rate_hz, log_eps, quantise_us, seed)");
-    }
-  }
-  detail::throw_if(check(o), source, node, lines);
-  return o;
+void validate(const EventConverterOptions& o) { io::check_options(EventConverterOptions::fields(), o, "event_converter"); }
+
+EventConverterOptions EventConverterOptions::from_yaml(const YAML::Node& node, const std::string& source,
+                                                       const std::string& path) {
+  return io::read_options(fields(), node, source, path);
 }
 
 std::string to_yaml(const EventConverterOptions& o) {
   std::ostringstream s;
-  s << "contrast_pos: " << num(o.contrast_pos) << "\n"
-    << "contrast_neg: " << num(o.contrast_neg) << "\n"
-    << "contrast_sigma: " << num(o.contrast_sigma) << "\n"
-    << "contrast_min: " << num(o.contrast_min) << "\n"
-    << "refractory_ns: " << o.refractory_ns << "\n"
-    << "shot_noise_rate_hz: " << num(o.shot_noise_rate_hz) << "\n"
-    << "leak_rate_hz: " << num(o.leak_rate_hz) << "\n"
-    << "hot_pixel_fraction: " << num(o.hot_pixel_fraction) << "\n"
-    << "hot_pixel_rate_hz: " << num(o.hot_pixel_rate_hz) << "\n"
-    << "log_eps: " << num(o.log_eps) << "\n"
-    << "quantise_us: " << (o.quantise_us ? "true" : "false") << "\n"
-    << "seed: " << o.seed << "\n";
+  EventConverterOptions::fields().print(s, o);
   return s.str();
 }
 
@@ -291,7 +231,7 @@ void EventConverter::log_luminance(const float* luminance) {
     const float I = luminance[i];
     if (!(I >= 0.0f) || !std::isfinite(I)) {
       throw InputError("event converter", "frame " + std::to_string(frames_),
-                       "luminance " + num(I) + " at pixel (" + std::to_string(i % width_) + ", " +
+                       "luminance " + io::number_text(I) + " at pixel (" + std::to_string(i % width_) + ", " +
                            std::to_string(i / width_) + ") is " +
                            (std::isnan(I) ? "NaN" : (I < 0 ? "negative" : "infinite")));
     }

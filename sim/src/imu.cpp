@@ -2,7 +2,8 @@
 
 #include <cmath>
 
-#include "yaml_fields.h"
+#include "twist/error.h"
+#include "twist/io/options.h"
 
 namespace twist::sim {
 
@@ -19,50 +20,32 @@ ImuOptions ImuOptions::realistic() {
   return o;
 }
 
-ImuOptions ImuOptions::from_yaml(const YAML::Node& n, const std::string& file) {
-  if (!n) return ImuOptions::none();
-  detail::YamlFields y(file);
-  y.allow(n, "imu", {"preset", "enabled", "rate_hz", "T_B_S", "gyroscope_noise_density",
-                     "gyroscope_random_walk", "gyroscope_turn_on_bias", "accelerometer_noise_density",
-                     "accelerometer_random_walk", "accelerometer_turn_on_bias", "seed"});
-  ImuOptions o;
-  std::string preset = "none";
-  y.get(n, "preset", "imu", &preset);
-  if (preset == "none") {
-    o = none();
-  } else if (preset == "realistic") {
-    o = realistic();
-  } else {
-    y.fail(n["preset"], "imu.preset must be 'none' or 'realistic', not '" + preset + "'");
-  }
-  y.get(n, "enabled", "imu", &o.enabled);
-  y.get(n, "rate_hz", "imu", &o.rate_hz);
-  y.pose(n, "T_B_S", "imu", &o.T_B_S);
-  y.get(n, "gyroscope_noise_density", "imu", &o.gyroscope_noise_density);
-  y.get(n, "gyroscope_random_walk", "imu", &o.gyroscope_random_walk);
-  y.get(n, "gyroscope_turn_on_bias", "imu", &o.gyroscope_turn_on_bias);
-  y.get(n, "accelerometer_noise_density", "imu", &o.accelerometer_noise_density);
-  y.get(n, "accelerometer_random_walk", "imu", &o.accelerometer_random_walk);
-  y.get(n, "accelerometer_turn_on_bias", "imu", &o.accelerometer_turn_on_bias);
-  y.get(n, "seed", "imu", &o.seed);
-  if (!(o.rate_hz > 0)) y.fail(n, "imu.rate_hz must be > 0");
-  for (double s : {o.gyroscope_noise_density, o.gyroscope_random_walk, o.gyroscope_turn_on_bias,
-                   o.accelerometer_noise_density, o.accelerometer_random_walk, o.accelerometer_turn_on_bias})
-    if (s < 0) y.fail(n, "imu noise parameters must be >= 0");
-  return o;
+const io::Fields<ImuOptions>& ImuOptions::fields() {
+  using S = ImuOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .preset("preset", {{"none", &S::none}, {"realistic", &S::realistic}})
+      .value("enabled", &S::enabled, "", "record an IMU stream at all")
+      .value("rate_hz", &S::rate_hz, "Hz", "sample rate", io::gt(0))
+      .rule("rate_hz", [](const S& o) {
+              const double period = 1e9 / o.rate_hz;
+              return !o.enabled || std::abs(period - std::round(period)) <= 1e-6;
+            }, "period 1/rate must be a whole number of nanoseconds")
+      .section("T_B_S", &S::T_B_S, io::pose_fields(), "IMU frame in B")
+      .value("gyroscope_noise_density", &S::gyroscope_noise_density, "rad/s/sqrt(Hz)", "white noise", io::ge(0))
+      .value("gyroscope_random_walk", &S::gyroscope_random_walk, "rad/s^2/sqrt(Hz)", "bias random walk", io::ge(0))
+      .value("gyroscope_turn_on_bias", &S::gyroscope_turn_on_bias, "rad/s", "sigma of the initial bias", io::ge(0))
+      .value("accelerometer_noise_density", &S::accelerometer_noise_density, "m/s^2/sqrt(Hz)", "white noise", io::ge(0))
+      .value("accelerometer_random_walk", &S::accelerometer_random_walk, "m/s^3/sqrt(Hz)", "bias random walk", io::ge(0))
+      .value("accelerometer_turn_on_bias", &S::accelerometer_turn_on_bias, "m/s^2", "sigma of the initial bias", io::ge(0))
+      .value("seed", &S::seed, "", "noise seed");
+  return f;
 }
 
-std::string ImuOptions::to_yaml() const {
-  using detail::num;
-  return std::string("{enabled: ") + (enabled ? "true" : "false") + ", rate_hz: " + num(rate_hz) +
-         ", T_B_S: " + detail::pose_text(T_B_S) +
-         ", gyroscope_noise_density: " + num(gyroscope_noise_density) +
-         ", gyroscope_random_walk: " + num(gyroscope_random_walk) +
-         ", gyroscope_turn_on_bias: " + num(gyroscope_turn_on_bias) +
-         ", accelerometer_noise_density: " + num(accelerometer_noise_density) +
-         ", accelerometer_random_walk: " + num(accelerometer_random_walk) +
-         ", accelerometer_turn_on_bias: " + num(accelerometer_turn_on_bias) + ", seed: " + std::to_string(seed) + "}";
+ImuOptions ImuOptions::from_yaml(const YAML::Node& n, const std::string& file, const std::string& path) {
+  return io::read_options(fields(), n, file, path);
 }
+
+std::string ImuOptions::to_yaml() const { return fields().flow(*this); }
 
 ImuCalibration ImuOptions::calibration() const {
   ImuCalibration c;

@@ -1,13 +1,10 @@
-// RadarSimOptions: presets, checks, and YAML reading and writing (one table of the scalar
-// fields, below). The simulator itself is radar_sim.cpp.
+// RadarSimOptions: presets, checks, and YAML reading and writing (one table, below). The
+// simulator itself is radar_sim.cpp.
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
-#include <map>
 #include <ostream>
 #include <sstream>
-#include <variant>
 
 #include "twist/error.h"
 #include "twist/io/options.h"
@@ -17,46 +14,22 @@ namespace twist::sim {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-using O = RadarSimOptions;
 
-// One table of the scalar options: YAML reading and writing both walk it, so a new field is
-// added in one place (noise and preset are handled beside it).
-struct Field {
-  const char* name;
-  std::variant<double O::*, int O::*, bool O::*, std::uint64_t O::*> member;
-};
-const Field kFields[] = {
-    {"index", &O::index},
-    {"dims", &O::dims},
-    {"rate_hz", &O::rate_hz},
-    {"azimuth_fov_deg", &O::azimuth_fov_deg},
-    {"elevation_fov_deg", &O::elevation_fov_deg},
-    {"min_range", &O::min_range},
-    {"max_range", &O::max_range},
-    {"rays", &O::rays},
-    {"spacing_deg", &O::spacing_deg},
-    {"jitter", &O::jitter},
-    {"geom_groups", &O::geom_groups},
-    {"snr_ref_db", &O::snr_ref_db},
-    {"range_exponent", &O::range_exponent},
-    {"incidence_exponent", &O::incidence_exponent},
-    {"snr_noise_db", &O::snr_noise_db},
-    {"detection_model", &O::detection_model},
-    {"snr_threshold_db", &O::snr_threshold_db},
-    {"snr_slope_db", &O::snr_slope_db},
-    {"pd_max", &O::pd_max},
-    {"clutter_rate", &O::clutter_rate},
-    {"clutter_max_range", &O::clutter_max_range},
-    {"clutter_doppler", &O::clutter_doppler},
-    {"clutter_snr_db", &O::clutter_snr_db},
-    {"max_detections", &O::max_detections},
-    {"cap_strongest", &O::cap_strongest},
-    {"threads", &O::threads},
-    {"seed", &O::seed},
-};
+const io::Fields<RadarNoise>& noise_fields() {
+  using N = RadarNoise;
+  static const io::Fields<N> f = io::Fields<N>()
+      .value("range", &N::range, "m", "1-sigma range noise", io::ge(0))
+      .value("azimuth", &N::azimuth, "rad", "1-sigma azimuth noise", io::ge(0))
+      .value("elevation", &N::elevation, "rad", "1-sigma elevation noise", io::ge(0))
+      .value("doppler", &N::doppler, "m/s", "1-sigma Doppler noise", io::ge(0));
+  return f;
+}
 
-void set_line(const YAML::Node& n, std::map<std::string, int>* lines, const std::string& key) {
-  (*lines)[key] = n.Mark().line + 1;
+// Rays of one scan with spacing_deg > 0: cells of `spacing` in azimuth times cells of equal
+// sin(elevation) height.
+double rays_of_spacing(const RadarSimOptions& o) {
+  return std::ceil(2 * o.azimuth_fov_deg / o.spacing_deg) *
+         std::max(1.0, std::ceil(2 * std::sin(o.elevation_fov_deg * kDeg) / (o.spacing_deg * kDeg)));
 }
 
 }  // namespace
@@ -88,148 +61,65 @@ RadarSimOptions RadarSimOptions::realistic() {
   return o;
 }
 
-std::string RadarSimOptions::validate() const {
-  auto bad = [](const char* f, const std::string& why) { return std::string(f) + ": " + why; };
-  auto fin = [](double x) { return std::isfinite(x); };
-  if (dims != 2 && dims != 3) return bad("dims", "must be 2 or 3, got " + std::to_string(dims));
-  if (index < 0) return bad("index", "must be >= 0");
-  if (!fin(rate_hz) || rate_hz <= 0) return bad("rate_hz", "must be > 0");
-  if (!fin(azimuth_fov_deg) || azimuth_fov_deg <= 0 || azimuth_fov_deg > 180)
-    return bad("azimuth_fov_deg", "must be in (0, 180]");
-  if (!fin(elevation_fov_deg) || elevation_fov_deg < 0 || elevation_fov_deg > 90)
-    return bad("elevation_fov_deg", "must be in [0, 90]");
-  if (!fin(min_range) || min_range < 0) return bad("min_range", "must be >= 0");
-  if (!fin(max_range) || max_range <= min_range) return bad("max_range", "must be > min_range");
-  if (!fin(spacing_deg) || spacing_deg < 0) return bad("spacing_deg", "must be >= 0");
-  if (spacing_deg <= 0 && (rays <= 0 || rays > 10000000))
-    return bad("rays", "must be in [1, 1e7] (or set spacing_deg)");
-  if (spacing_deg > 0) {
-    const double n = std::ceil(2 * azimuth_fov_deg / spacing_deg) *
-                     std::max(1.0, std::ceil(2 * std::sin(elevation_fov_deg * kDeg) /
-                                             (spacing_deg * kDeg)));
-    if (n > 1e7) return bad("spacing_deg", "gives more than 1e7 rays per scan");
-  }
-  if (geom_groups < 0 || geom_groups > 63) return bad("geom_groups", "must be a 6-bit mask");
-  if (!fin(noise.range) || noise.range < 0) return bad("noise.range", "must be >= 0");
-  if (!fin(noise.azimuth) || noise.azimuth < 0) return bad("noise.azimuth", "must be >= 0");
-  if (!fin(noise.elevation) || noise.elevation < 0) return bad("noise.elevation", "must be >= 0");
-  if (!fin(noise.doppler) || noise.doppler < 0) return bad("noise.doppler", "must be >= 0");
-  if (!fin(snr_ref_db)) return bad("snr_ref_db", "must be finite");
-  if (!fin(range_exponent) || range_exponent < 0) return bad("range_exponent", "must be >= 0");
-  if (!fin(incidence_exponent) || incidence_exponent < 0)
-    return bad("incidence_exponent", "must be >= 0");
-  if (!fin(snr_noise_db) || snr_noise_db < 0) return bad("snr_noise_db", "must be >= 0");
-  if (!fin(snr_threshold_db)) return bad("snr_threshold_db", "must be finite");
-  if (!fin(snr_slope_db) || snr_slope_db < 0) return bad("snr_slope_db", "must be >= 0");
-  if (!fin(pd_max) || pd_max < 0 || pd_max > 1) return bad("pd_max", "must be in [0, 1]");
-  if (!fin(clutter_rate) || clutter_rate < 0 || clutter_rate > 1e6)
-    return bad("clutter_rate", "must be in [0, 1e6]");
-  if (!fin(clutter_max_range) || clutter_max_range <= min_range)
-    return bad("clutter_max_range", "must be > min_range");
-  if (!fin(clutter_doppler) || clutter_doppler < 0) return bad("clutter_doppler", "must be >= 0");
-  if (!fin(clutter_snr_db) || clutter_snr_db < 0) return bad("clutter_snr_db", "must be >= 0");
-  if (max_detections < 0) return bad("max_detections", "must be >= 0 (0: no cap)");
-  if (threads < 0 || threads > 256) return bad("threads", "must be in [0, 256]");
-  return {};
+const io::Fields<RadarSimOptions>& RadarSimOptions::fields() {
+  using S = RadarSimOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .preset("preset", {{"none", &S::none}, {"realistic", &S::realistic}})
+      .value("index", &S::index, "", "written to each scan's radar column (index into sequence radars)", io::ge(0))
+      .value("dims", &S::dims, "", "3, or 2: automotive radar (elevation 0, z = 0)", io::in(2, 3))
+      .value("rate_hz", &S::rate_hz, "Hz", "scans per second", io::gt(0))
+      .value("azimuth_fov_deg", &S::azimuth_fov_deg, "deg", "half-width of the azimuth field", io::in(0, 180, "(]"))
+      .value("elevation_fov_deg", &S::elevation_fov_deg, "deg", "half-width of the elevation field (0: a fan)", io::in(0, 90))
+      .value("min_range", &S::min_range, "m", "closer hits are blind (and block the ray)", io::ge(0))
+      .value("max_range", &S::max_range, "m", "farthest hit", io::finite())
+      .rule("max_range", [](const S& o) { return o.max_range > o.min_range; }, "must be > min_range")
+      .value("rays", &S::rays, "", "rays per scan over the field (when spacing_deg is 0)")
+      .value("spacing_deg", &S::spacing_deg, "deg", "> 0: ray spacing in azimuth (and elevation at boresight)", io::ge(0))
+      .rule("rays", [](const S& o) { return o.spacing_deg > 0 || (o.rays >= 1 && o.rays <= 10000000); },
+            "must be in [1, 1e7] (or set spacing_deg)")
+      .rule("spacing_deg", [](const S& o) { return !(o.spacing_deg > 0) || rays_of_spacing(o) <= 1e7; },
+            "gives more than 1e7 rays per scan")
+      .value("jitter", &S::jitter, "", "random position of each ray in its cell, new every scan")
+      .value("geom_groups", &S::geom_groups, "", "bit g set: geoms of MuJoCo group g are seen", io::in(0, 63))
+      .section("noise", &S::noise, noise_fields(), "measurement noise")
+      .value("snr_ref_db", &S::snr_ref_db, "dB", "SNR of a normal-incidence hit at 1 m", io::finite())
+      .value("range_exponent", &S::range_exponent, "", "4: point scatterer; 2: beam-filling surface", io::ge(0))
+      .value("incidence_exponent", &S::incidence_exponent, "", "backscatter falls as cos^k of the incidence", io::ge(0))
+      .value("snr_noise_db", &S::snr_noise_db, "dB", "1-sigma fluctuation of the reported SNR", io::ge(0))
+      .value("detection_model", &S::detection_model, "", "false: every hit in range is detected")
+      .value("snr_threshold_db", &S::snr_threshold_db, "dB", "SNR with P_d = pd_max / 2", io::finite())
+      .value("snr_slope_db", &S::snr_slope_db, "dB", "width of the transition; 0: hard threshold", io::ge(0))
+      .value("pd_max", &S::pd_max, "", "P_d far above the threshold", io::in(0, 1))
+      .value("clutter_rate", &S::clutter_rate, "", "mean false alarms per scan", io::in(0, 1e6))
+      .value("clutter_max_range", &S::clutter_max_range, "m", "false-alarm range uniform in [min_range, this]", io::finite())
+      .rule("clutter_max_range", [](const S& o) { return o.clutter_max_range > o.min_range; }, "must be > min_range")
+      .value("clutter_doppler", &S::clutter_doppler, "m/s", "false-alarm Doppler uniform in [-this, this]", io::ge(0))
+      .value("clutter_snr_db", &S::clutter_snr_db, "dB", "mean excess of a false alarm's SNR over the threshold", io::ge(0))
+      .value("max_detections", &S::max_detections, "", "cap per scan (real and clutter); 0: no cap", io::ge(0))
+      .value("cap_strongest", &S::cap_strongest, "", "true: keep the highest SNR; false: a random subset")
+      .value("threads", &S::threads, "", "ray-casting threads (0: all cores); the result is the same", io::in(0, 256))
+      .value("seed", &S::seed, "", "the output is a function of (seed, scan number, scene)");
+  return f;
 }
+
+std::string RadarSimOptions::validate() const { return fields().problem(*this, "radar_sim"); }
 
 std::string RadarSimOptions::to_yaml() const {
   std::ostringstream os;
-  for (const Field& f : kFields) {
-    os << f.name << ": ";
-    std::visit(
-        [&](auto mp) {
-          using T = std::decay_t<decltype(this->*mp)>;
-          if constexpr (std::is_same_v<T, bool>)
-            os << (this->*mp ? "true" : "false");
-          else if constexpr (std::is_floating_point_v<T>)
-            os << io::number_text(this->*mp);
-          else
-            os << this->*mp;
-        },
-        f.member);
-    os << "\n";
-  }
-  os << "noise: {range: " << io::number_text(noise.range) << ", azimuth: " << io::number_text(noise.azimuth)
-     << ", elevation: " << io::number_text(noise.elevation) << ", doppler: " << io::number_text(noise.doppler) << "}\n";
+  fields().print(os, *this);
   return os.str();
 }
 
 std::ostream& operator<<(std::ostream& os, const RadarSimOptions& o) { return os << o.to_yaml(); }
 
-RadarSimOptions RadarSimOptions::from_yaml_string(const std::string& text,
-                                                  const std::string& name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(name, e.mark.line + 1, "not YAML: " + e.msg);
-  }
-  RadarSimOptions o;
-  if (!root || root.IsNull()) return o;
-  if (!root.IsMap()) throw InputError(name, root.Mark().line + 1, "expected a map of options");
-
-  std::map<std::string, int> lines;  // field -> line, to place validation errors
-  if (const YAML::Node p = root["preset"]) {
-    const std::string preset = p.IsScalar() ? p.Scalar() : "";
-    if (preset == "none")
-      o = none();
-    else if (preset == "realistic")
-      o = realistic();
-    else
-      throw InputError(name, p.Mark().line + 1,
-                       "preset: expected 'none' or 'realistic', got '" + preset + "'");
-  }
-  for (const auto& kv : root) {
-    const std::string key = kv.first.Scalar();
-    const YAML::Node& val = kv.second;
-    const long line = kv.first.Mark().line + 1;
-    if (key == "preset") continue;
-    try {
-      if (key == "noise") {
-        if (!val.IsMap()) throw InputError(name, line, "noise: expected a map");
-        for (const auto& nv : val) {
-          const std::string nk = nv.first.Scalar();
-          double* dst = nk == "range"       ? &o.noise.range
-                        : nk == "azimuth"   ? &o.noise.azimuth
-                        : nk == "elevation" ? &o.noise.elevation
-                        : nk == "doppler"   ? &o.noise.doppler
-                                            : nullptr;
-          if (!dst)
-            throw InputError(name, nv.first.Mark().line + 1,
-                             "unknown key 'noise." + nk +
-                                 "' (expected range, azimuth, elevation, doppler)");
-          *dst = nv.second.as<double>();
-          set_line(nv.first, &lines, "noise." + nk);
-        }
-        continue;
-      }
-      const Field* f = nullptr;
-      for (const Field& c : kFields)
-        if (key == c.name) f = &c;
-      if (!f) throw InputError(name, line, "unknown key '" + key + "'");
-      if (!val.IsScalar()) throw InputError(name, line, key + ": expected a scalar");
-      std::visit([&](auto mp) { o.*mp = val.as<std::decay_t<decltype(o.*mp)>>(); }, f->member);
-      set_line(kv.first, &lines, key);
-    } catch (const YAML::Exception& e) {
-      throw InputError(name, line, key + ": bad value (" + e.msg + ")");
-    }
-  }
-  const std::string err = o.validate();
-  if (!err.empty()) {
-    const auto it = lines.find(err.substr(0, err.find(':')));
-    if (it != lines.end()) throw InputError(name, it->second, err);
-    throw InputError(name, "", err);
-  }
-  return o;
+RadarSimOptions RadarSimOptions::from_yaml(const YAML::Node& node, const std::string& source, const std::string& path) {
+  return io::read_options(fields(), node, source, path);
 }
 
 RadarSimOptions RadarSimOptions::from_yaml_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open the radar options file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return from_yaml_string(ss.str(), path);
+  RadarSimOptions o;
+  io::read_options_file(fields(), path, o);
+  return o;
 }
 
 }  // namespace twist::sim

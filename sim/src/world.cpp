@@ -12,7 +12,7 @@
 #include <stdexcept>
 
 #include "twist/error.h"
-#include "yaml_fields.h"
+#include "twist/io/options.h"
 
 namespace twist::sim {
 namespace {
@@ -45,39 +45,53 @@ std::string read_text(const std::filesystem::path& p) {
   return s.str();
 }
 
-void check_pose(const Pose& p, const std::string& what) {
-  if (!p.t.allFinite() || !p.q.coeffs().allFinite() || std::abs(p.q.norm() - 1.0) > 1e-6)
-    throw InputError("WorldOptions", what, "pose must be finite with a unit quaternion");
+// The radar mounts a world file names (noise is the radar simulator's).
+const io::Fields<RadarCalibration>& radar_mount_fields() {
+  using R = RadarCalibration;
+  static const io::Fields<R> f = io::Fields<R>()
+      .value("name", &R::name, "", "radar name in sequence.yaml")
+      .value("dims", &R::dims, "", "3, or 2 (automotive)", io::in(2, 3))
+      .section("T_B_S", &R::T_B_S, io::pose_fields(), "radar frame in B")
+      .time("time_offset_ns", &R::time_offset_ns, "t_sensor - t_body (DESIGN 1)");
+  return f;
 }
 
-void validate(const WorldOptions& o) {
-  const std::string f = "WorldOptions";
-  if (o.timestep_ns <= 0) throw InputError(f, "timestep_ns", "must be > 0, got " + std::to_string(o.timestep_ns));
-  if (!(o.rig.mass > 0) || !std::isfinite(o.rig.mass)) throw InputError(f, "rig.mass", "must be > 0");
-  const Vec3& I = o.rig.inertia;
-  if (!(I.minCoeff() > 0) || !I.allFinite()) throw InputError(f, "rig.inertia", "principal moments must be > 0");
-  if (I.x() + I.y() < I.z() || I.y() + I.z() < I.x() || I.x() + I.z() < I.y())
-    throw InputError(f, "rig.inertia", "violates the triangle inequality (no rigid body has it)");
-  if (o.camera.width <= 0 || o.camera.height <= 0) throw InputError(f, "camera", "width and height must be > 0");
-  if (!(o.camera.fovy_deg > 0 && o.camera.fovy_deg < 180)) throw InputError(f, "camera.fovy_deg", "must be in (0, 180)");
-  check_pose(o.camera.T_B_S, "camera.T_B_S");
-  for (std::size_t i = 0; i < o.radars.size(); ++i) {
-    check_pose(o.radars[i].T_B_S, "radars[" + std::to_string(i) + "].T_B_S");
-    if (o.radars[i].dims != 2 && o.radars[i].dims != 3)
-      throw InputError(f, "radars[" + std::to_string(i) + "].dims", "must be 2 or 3");
-  }
-  check_pose(o.imu.T_B_S, "imu.T_B_S");
-  check_pose(o.initial_T_W_B, "initial_T_W_B");
-  if (o.imu.enabled) {
-    if (!(o.imu.rate_hz > 0)) throw InputError(f, "imu.rate_hz", "must be > 0");
-    const double period = 1e9 / o.imu.rate_hz;
-    if (std::abs(period - std::round(period)) > 1e-6)
-      throw InputError(f, "imu.rate_hz", "period 1/rate must be a whole number of nanoseconds");
-  }
-  if (!(o.render.znear_m > 0) || !(o.render.zfar_m > o.render.znear_m))
-    throw InputError(f, "render", "need 0 < znear_m < zfar_m");
-  if (o.render.shadowsize < 1 || o.render.offsamples < 0) throw InputError(f, "render", "bad shadowsize or offsamples");
+const io::Fields<RigOptions>& rig_fields() {
+  using R = RigOptions;
+  static const io::Fields<R> f = io::Fields<R>()
+      .value("mass", &R::mass, "kg", "mass of the flown body", io::gt(0))
+      .value<Vec3, io::ArrayCodec<Vec3, 3>>("inertia", &R::inertia, "kg m^2", "principal moments about the centre of mass")
+      .rule("inertia", [](const R& o) { return o.inertia.allFinite() && o.inertia.minCoeff() > 0; },
+            "principal moments must be > 0")
+      .rule("inertia", [](const R& o) {
+              const Vec3& I = o.inertia;
+              return I.x() + I.y() >= I.z() && I.y() + I.z() >= I.x() && I.x() + I.z() >= I.y();
+            }, "violates the triangle inequality (no rigid body has it)");
+  return f;
 }
+
+const io::Fields<CameraMount>& camera_mount_fields() {
+  using C = CameraMount;
+  static const io::Fields<C> f = io::Fields<C>()
+      .value("width", &C::width, "px", "image width", io::ge(1))
+      .value("height", &C::height, "px", "image height", io::ge(1))
+      .value("fovy_deg", &C::fovy_deg, "deg", "vertical field of view", io::in(0, 180, "()"))
+      .section("T_B_S", &C::T_B_S, io::pose_fields(), "camera (OpenCV axes) in B");
+  return f;
+}
+
+const io::Fields<RenderSetup>& render_setup_fields() {
+  using R = RenderSetup;
+  static const io::Fields<R> f = io::Fields<R>()
+      .value("znear_m", &R::znear_m, "m", "near clipping plane (sets depth precision)", io::gt(0))
+      .value("zfar_m", &R::zfar_m, "m", "far clipping plane", io::finite())
+      .rule("zfar_m", [](const R& o) { return o.zfar_m > o.znear_m; }, "must be > znear_m")
+      .value("shadowsize", &R::shadowsize, "px", "shadow map", io::ge(1))
+      .value("offsamples", &R::offsamples, "", "multisampling of the off-screen buffer (0: none)", io::ge(0));
+  return f;
+}
+
+void validate(const WorldOptions& o) { io::check_options(WorldOptions::fields(), o, "world"); }
 
 Quat rot_z(double a) { return Quat(Eigen::AngleAxisd(a, Vec3::UnitZ())); }
 
@@ -116,95 +130,38 @@ std::filesystem::path WorldOptions::scene_path() const {
   return std::filesystem::path(scene_dir) / (scene + ".xml");
 }
 
+const io::Fields<WorldOptions>& WorldOptions::fields() {
+  using S = WorldOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("scene", &S::scene, "", "<scene_dir>/<scene>.xml, or a path ending in .xml")
+      .value("scene_dir", &S::scene_dir, "", "where scene files live")
+      .time("timestep_ns", &S::timestep_ns, "physics step (semi-implicit Euler)", io::gt(0))
+      .section("rig", &S::rig, rig_fields(), "the flown body")
+      .section("camera", &S::camera, camera_mount_fields(), "the event camera")
+      .list<RadarCalibration>("radars", &S::radars, radar_mount_fields(), &S::default_radar, "radar mounts")
+      .section("imu", &S::imu, ImuOptions::fields(), "the IMU stream")
+      .section("controller", &S::controller, ControllerOptions::fields(), "tracking gains")
+      .section("render", &S::render, render_setup_fields(), "near / far planes, shadow map, multisampling")
+      .section("initial_T_W_B", &S::initial_T_W_B, io::pose_fields(), "start pose when no reference is given")
+      .value("record", &S::record, "", "keep every step's ground truth and IMU until taken")
+      .value("contacts", &S::contacts, "", "collision detection (off saves time)");
+  return f;
+}
+
 WorldOptions WorldOptions::from_yaml(const YAML::Node& n, const std::string& file) {
-  WorldOptions o;
-  if (!n) return o;
-  detail::YamlFields y(file);
-  y.allow(n, "world", {"scene", "scene_dir", "timestep_ns", "rig", "camera", "radars", "imu", "controller",
-                       "render", "initial_T_W_B", "record", "contacts"});
-  y.get(n, "scene", "world", &o.scene);
-  y.get(n, "scene_dir", "world", &o.scene_dir);
-  y.get(n, "timestep_ns", "world", &o.timestep_ns);
-  y.get(n, "record", "world", &o.record);
-  y.get(n, "contacts", "world", &o.contacts);
-  y.pose(n, "initial_T_W_B", "world", &o.initial_T_W_B);
-  if (const YAML::Node r = n["rig"]) {
-    y.allow(r, "rig", {"mass", "inertia"});
-    y.get(r, "mass", "rig", &o.rig.mass);
-    y.vec3(r, "inertia", "rig", &o.rig.inertia);
-  }
-  if (const YAML::Node c = n["camera"]) {
-    y.allow(c, "camera", {"width", "height", "fovy_deg", "T_B_S"});
-    y.get(c, "width", "camera", &o.camera.width);
-    y.get(c, "height", "camera", &o.camera.height);
-    y.get(c, "fovy_deg", "camera", &o.camera.fovy_deg);
-    y.pose(c, "T_B_S", "camera", &o.camera.T_B_S);
-  }
-  if (const YAML::Node rs = n["radars"]) {
-    if (!rs.IsSequence()) y.fail(rs, "radars must be a list");
-    o.radars.clear();
-    for (std::size_t i = 0; i < rs.size(); ++i) {
-      const std::string w = "radars[" + std::to_string(i) + "]";
-      RadarCalibration r = default_radar();
-      y.allow(rs[i], w, {"name", "dims", "T_B_S", "time_offset_ns"});
-      y.get(rs[i], "name", w, &r.name);
-      y.get(rs[i], "dims", w, &r.dims);
-      y.pose(rs[i], "T_B_S", w, &r.T_B_S);
-      y.get(rs[i], "time_offset_ns", w, &r.time_offset_ns);
-      o.radars.push_back(r);
-    }
-  }
-  if (n["imu"]) o.imu = ImuOptions::from_yaml(n["imu"], file);
-  if (n["controller"]) o.controller = ControllerOptions::from_yaml(n["controller"], file);
-  if (const YAML::Node r = n["render"]) {
-    y.allow(r, "render", {"znear_m", "zfar_m", "shadowsize", "offsamples"});
-    y.get(r, "znear_m", "render", &o.render.znear_m);
-    y.get(r, "zfar_m", "render", &o.render.zfar_m);
-    y.get(r, "shadowsize", "render", &o.render.shadowsize);
-    y.get(r, "offsamples", "render", &o.render.offsamples);
-  }
-  try {
-    validate(o);
-  } catch (const InputError& e) {
-    throw InputError(file, "", e.what());
-  }
-  return o;
+  return io::read_options(fields(), n, file, "");
 }
 
 WorldOptions WorldOptions::load(const std::filesystem::path& yaml_file) {
-  YAML::Node n;
-  try {
-    n = YAML::LoadFile(yaml_file.string());
-  } catch (const YAML::BadFile&) {
-    throw InputError(yaml_file.string(), "", "cannot open the file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(yaml_file.string(), static_cast<long>(e.mark.line) + 1, e.msg);
-  }
-  return from_yaml(n, yaml_file.string());
+  WorldOptions o;
+  io::read_options_file(fields(), yaml_file, o);
+  return o;
 }
 
 std::string WorldOptions::to_yaml() const {
-  using detail::num;
-  using detail::pose_text;
-  std::string s;
-  s += "scene: " + detail::quoted(scene) + "\n";
-  s += "scene_dir: " + detail::quoted(scene_dir) + "\n";
-  s += "timestep_ns: " + std::to_string(timestep_ns) + "\n";
-  s += "rig: {mass: " + num(rig.mass) + ", inertia: " + detail::vec_text(rig.inertia) + "}\n";
-  s += "camera: {width: " + std::to_string(camera.width) + ", height: " + std::to_string(camera.height) +
-       ", fovy_deg: " + num(camera.fovy_deg) + ", T_B_S: " + pose_text(camera.T_B_S) + "}\n";
-  s += "radars:\n";
-  for (const auto& r : radars)
-    s += "  - {name: " + detail::quoted(r.name) + ", dims: " + std::to_string(r.dims) + ", T_B_S: " + pose_text(r.T_B_S) +
-         ", time_offset_ns: " + std::to_string(r.time_offset_ns) + "}\n";
-  s += "imu: " + imu.to_yaml() + "\n";
-  s += "controller: " + controller.to_yaml() + "\n";
-  s += "render: {znear_m: " + num(render.znear_m) + ", zfar_m: " + num(render.zfar_m) +
-       ", shadowsize: " + std::to_string(render.shadowsize) + ", offsamples: " + std::to_string(render.offsamples) + "}\n";
-  s += "initial_T_W_B: " + pose_text(initial_T_W_B) + "\n";
-  s += std::string("record: ") + (record ? "true" : "false") + "\n";
-  s += std::string("contacts: ") + (contacts ? "true" : "false") + "\n";
-  return s;
+  std::ostringstream s;
+  fields().print(s, *this);
+  return s.str();
 }
 
 CameraCalibration pinhole_from_fovy(int width, int height, double fovy_deg) {

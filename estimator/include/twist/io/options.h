@@ -16,11 +16,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <initializer_list>
 #include <limits>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <type_traits>
@@ -56,10 +58,18 @@ struct Check {
   double lo = -std::numeric_limits<double>::infinity();
   double hi = std::numeric_limits<double>::infinity();
   bool lo_open = false, hi_open = false;
-  bool any() const { return lo > -std::numeric_limits<double>::infinity() || hi < std::numeric_limits<double>::infinity(); }
+  bool finite = false;  // no bound, but NaN and infinities fail
+  bool any() const {
+    return finite || lo > -std::numeric_limits<double>::infinity() || hi < std::numeric_limits<double>::infinity();
+  }
   bool ok(double v) const;
   std::string text() const;  // "must be > 0", "must be in [0, 1)"
 };
+inline Check finite() {
+  Check c;
+  c.finite = true;
+  return c;
+}
 inline Check gt(double x) { return {x, std::numeric_limits<double>::infinity(), true, false}; }
 inline Check ge(double x) { return {x, std::numeric_limits<double>::infinity(), false, false}; }
 inline Check le(double x) { return {-std::numeric_limits<double>::infinity(), x, false, false}; }
@@ -131,6 +141,44 @@ struct ArrayCodec {
   static double number(const V&) { return 0.0; }
 };
 
+// A list of numbers of any length.
+struct NumbersCodec {
+  static bool read(const YAML::Node& n, std::vector<double>& v) {
+    if (!n.IsSequence()) return false;
+    v.assign(n.size(), 0.0);
+    for (std::size_t i = 0; i < n.size(); ++i)
+      if (!Codec<double>::read(n[i], v[i]) || !std::isfinite(v[i])) return false;
+    return true;
+  }
+  static std::string text(const std::vector<double>& v) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + number_text(v[i]);
+    return s + "]";
+  }
+  static std::string type() { return "a list of finite numbers"; }
+  static double number(const std::vector<double>&) { return 0.0; }
+};
+
+// A rotation as a unit quaternion [x, y, z, w] (the order of sequence.yaml's q_xyzw); a norm
+// off 1 by more than 1e-6 is refused (a typo, not rounding), a smaller error is normalised.
+struct QuatCodec {
+  static bool read(const YAML::Node& n, Quat& q) {
+    Eigen::Vector4d v;
+    if (!ArrayCodec<Eigen::Vector4d, 4>::read(n, v) || !v.allFinite() || std::abs(v.norm() - 1.0) > 1e-6) return false;
+    q = Quat(v[3], v[0], v[1], v[2]).normalized();
+    return true;
+  }
+  static std::string text(const Quat& q) { return ArrayCodec<Eigen::Vector4d, 4>::text(Eigen::Vector4d(q.x(), q.y(), q.z(), q.w())); }
+  static std::string type() { return "a unit quaternion [x, y, z, w]"; }
+  static double number(const Quat&) { return 0.0; }
+};
+
+template <class S>
+class Fields;
+
+// The table of a Pose: {q_xyzw: [x, y, z, w], t: [x, y, z]}, as sequence.yaml writes it.
+const Fields<Pose>& pose_fields();
+
 template <class S>
 class Fields {
  public:
@@ -193,6 +241,19 @@ class Fields {
   Fields& section(const char* key, const Fields<S>& table, const char* comment) {
     return nest<S>(key, table, comment, [](S& s) -> S& { return s; }, [](const S& s) -> const S& { return s; });
   }
+  // A section held in a std::optional: reading it starts from C's defaults (or its preset);
+  // printing writes effective(s), the values in use whether or not the section was given.
+  template <class C>
+  Fields& optional_section(const char* key, std::optional<C> S::*m, const Fields<C>& table,
+                           C (*effective)(const S&), const char* comment) {
+    return nest<C>(
+        key, table, comment,
+        [m](S& s) -> C& {
+          if (!(s.*m)) (s.*m).emplace();
+          return *(s.*m);
+        },
+        [effective](const S& s) { return effective(s); });
+  }
   // A section with its own reader and printer (for options that keep a parser of their own);
   // print writes the section's lines at the indent it is given.
   Fields& custom(const char* key, const char* comment,
@@ -203,6 +264,79 @@ class Fields {
     f.print = std::move(print);
     f.nested = [](const S&, const std::string&) { return std::string(); };
     f.flow = [](const S&) { return std::string("{}"); };
+    fields_.push_back(std::move(f));
+    return *this;
+  }
+  // A list of structs under `key`, each element read over element() with `table` (path key[i]).
+  template <class E>
+  Fields& list(const char* key, std::vector<E> S::*m, const Fields<E>& table, std::function<E()> element, const char* comment) {
+    Field f = make(key, "", comment);
+    const Fields<E>* t = &table;
+    f.read = [m, t, element](const YAML::Node& n, S& s, const std::string& file, const std::string& path) {
+      if (!n.IsSequence()) fail(file, n, path, "expected a list, read '" + node_text(n) + "'");
+      std::vector<E> out;
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        out.push_back(element());
+        t->read(n[i], out.back(), file, path + "[" + std::to_string(i) + "]");
+      }
+      s.*m = std::move(out);
+    };
+    f.nested = [m, t](const S& s, const std::string& path) {
+      for (std::size_t i = 0; i < (s.*m).size(); ++i)
+        if (std::string e = t->problem((s.*m)[i], path + "[" + std::to_string(i) + "]"); !e.empty()) return e;
+      return std::string();
+    };
+    f.print = [m, t](std::ostream& os, const S& s, int indent) {
+      for (const auto& e : s.*m) os << std::string(static_cast<std::size_t>(indent), ' ') << "- " << t->flow(e) << "\n";
+    };
+    f.flow = [m, t](const S& s) {
+      std::string out = "[";
+      for (const auto& e : s.*m) out += (out.size() > 1 ? ", " : "") + t->flow(e);
+      return out + "]";
+    };
+    f.empty_list = [m](const S& s) { return (s.*m).empty(); };
+    fields_.push_back(std::move(f));
+    return *this;
+  }
+  // The fields of member `m`'s table at this level, as if they were S's own (a manifest entry
+  // is a name beside the generator's keys).
+  template <class C>
+  Fields& include(C S::*m, const Fields<C>& table) {
+    for (const auto& g : table.fields_) {
+      Field f = make(g.key, g.unit, g.comment);
+      if (g.read) f.read = [m, r = g.read](const YAML::Node& n, S& s, const std::string& file, const std::string& p) { r(n, s.*m, file, p); };
+      if (g.problem) f.problem = [m, r = g.problem](const S& s) { return r(s.*m); };
+      if (g.text) f.text = [m, r = g.text](const S& s) { return r(s.*m); };
+      if (g.nested) f.nested = [m, r = g.nested](const S& s, const std::string& p) { return r(s.*m, p); };
+      if (g.print) f.print = [m, r = g.print](std::ostream& os, const S& s, int i) { r(os, s.*m, i); };
+      if (g.flow) f.flow = [m, r = g.flow](const S& s) { return r(s.*m); };
+      if (g.empty_list) f.empty_list = [m, r = g.empty_list](const S& s) { return r(s.*m); };
+      fields_.push_back(std::move(f));
+    }
+    for (const auto& r : table.rules_)
+      rules_.push_back({r.key, [m, ok = r.ok](const S& s) { return ok(s.*m); }, r.problem});
+    for (const auto& r : table.renamed_) renamed_.push_back(r);
+    return *this;
+  }
+  // `key: NAME` starts from the named preset, wherever the key is written, so that the other
+  // keys of the map override it. Not printed: the printed values are the effective ones.
+  Fields& preset(const char* key, std::vector<std::pair<const char*, S (*)()>> presets) {
+    preset_key_ = key;
+    presets_.assign(presets.begin(), presets.end());
+    return *this;
+  }
+  // Keys that must be present (a data file's, e.g. sequence.yaml's camera.fx): a missing one
+  // is an error at the map.
+  Fields& required(std::initializer_list<const char*> keys) {
+    required_.insert(required_.end(), keys.begin(), keys.end());
+    return *this;
+  }
+  // A key whose value is not read (free-form, e.g. sequence.yaml's generator:).
+  Fields& ignored(const char* key, const char* comment) {
+    Field f = make(key, "", comment);
+    f.read = [](const YAML::Node&, S&, const std::string&, const std::string&) {};
+    f.problem = [](const S&) { return std::string(); };
+    f.text = [](const S&) { return std::string("{}"); };
     fields_.push_back(std::move(f));
     return *this;
   }
@@ -220,15 +354,19 @@ class Fields {
   // Reads the keys present in `node` over the values in `s`; throws InputError (see above).
   // `path` is the node's key path from the root ("" at the root).
   void read(const YAML::Node& node, S& s, const std::string& file, const std::string& path) const {
-    if (!node || node.IsNull()) return;
+    if ((!node || node.IsNull()) && required_.empty()) return;
     if (!node.IsMap()) fail(file, node, path.empty() ? "<root>" : path, "expected a map of options");
+    if (!preset_key_.empty()) apply_preset(node, s, file, path);
     for (const auto& kv : node) {
       const std::string key = kv.first.Scalar();
+      if (key == preset_key_) continue;
       const std::string p = join(path, key);
       const Field* f = find(key);
       if (!f) fail(file, kv.first, p, unknown(key));
       f->read(kv.second, s, file, p);
     }
+    for (const auto& k : required_)
+      if (!node[k]) fail(file, node, join(path, k), "missing required key '" + k + "'");
     for (const auto& r : rules_)
       if (!r.ok(s)) fail(file, node[r.key] ? node[r.key] : node, join(path, r.key), r.problem);
   }
@@ -250,7 +388,9 @@ class Fields {
     const std::string pad(static_cast<std::size_t>(indent), ' ');
     for (const auto& f : fields_) {
       const std::string c = f.unit.empty() ? f.comment : f.comment + " [" + f.unit + "]";
-      if (f.nested) {
+      if (f.empty_list && f.empty_list(s)) {
+        os << pad << f.key << ": []" << (c.empty() ? "" : "  # " + c) << "\n";
+      } else if (f.nested) {
         os << pad << f.key << ":" << (c.empty() ? "" : "  # " + c) << "\n";
         f.print(os, s, indent + 2);
       } else {
@@ -269,6 +409,7 @@ class Fields {
   }
   std::vector<std::string> keys() const {
     std::vector<std::string> k;
+    if (!preset_key_.empty()) k.push_back(preset_key_);
     for (const auto& f : fields_) k.push_back(f.key);
     return k;
   }
@@ -282,6 +423,7 @@ class Fields {
     std::function<std::string(const S&, const std::string&)> nested;  // set for sections
     std::function<void(std::ostream&, const S&, int)> print;         // sections
     std::function<std::string(const S&)> flow;                        // sections
+    std::function<bool(const S&)> empty_list;                         // lists
   };
   struct Rule {
     std::string key;
@@ -318,8 +460,26 @@ class Fields {
     return path.empty() ? key : path + "." + key;
   }
   std::string unknown(const std::string& key) const;
+  void apply_preset(const YAML::Node& node, S& s, const std::string& file, const std::string& path) const {
+    const YAML::Node p = node[preset_key_];
+    if (!p) return;
+    std::string names;
+    for (const auto& [name, make_preset] : presets_) {
+      names += (names.empty() ? "" : ", ") + std::string(name);
+      if (p.IsScalar() && p.Scalar() == name) {
+        s = make_preset();
+        return;
+      }
+    }
+    fail(file, p, join(path, preset_key_), "must be one of " + names + ", read '" + node_text(p) + "'");
+  }
+  template <class>
+  friend class Fields;
 
   std::vector<Field> fields_;
+  std::vector<std::string> required_;
+  std::string preset_key_;
+  std::vector<std::pair<const char*, S (*)()>> presets_;
   std::vector<Rule> rules_;
   std::vector<std::pair<std::string, std::string>> renamed_;
 };

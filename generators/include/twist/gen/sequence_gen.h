@@ -71,11 +71,12 @@ GenSummary generate_sequence(const GenOptions& options, const std::filesystem::p
                              const std::function<void(double)>& progress = {});
 
 // --- batch generation ------------------------------------------------------------------------
-// A manifest lists sequences to generate:
+// A manifest lists sequences to generate; an entry is a name and any key of a --config file
+// (GenOptions::fields()), over the command line's options:
 //   out: DIR                         (relative to the manifest's folder unless absolute)
 //   sequences:
-//     - {name: dji1, scene: urban, profile: dji, duration: 10, seed: 1, noise: realistic}
-//     - {name: flip20, scene: room, profile: flip, duration: 2, seed: 4, peak_rate: 20}
+//     - {name: dji1, scene: urban, profile: dji, duration_ns: 10s, seed: 1, noise: realistic}
+//     - {name: flip20, scene: room, profile: flip, duration_ns: 2s, seed: 4, peak_rate: 20}
 struct ManifestEntry {
   std::string name;
   GenOptions options;

@@ -51,14 +51,15 @@ struct EventConverterOptions {
   static EventConverterOptions none();
   // DAVIS346-like (the numbers and their sources are in event_converter.cpp).
   static EventConverterOptions realistic();
-  // Keys are the field names; `preset: none | realistic` (first) starts from a preset.
-  // Unknown keys, wrong types and invalid values throw twist::InputError naming `source`
-  // and the line.
+  static const io::Fields<EventConverterOptions>& fields();  // YAML keys, units, comments, checks
+  // Keys are the field names; `preset: none | realistic` (anywhere in the map) starts from a
+  // preset. InputError "source:line: path.key: problem".
   static EventConverterOptions from_yaml(const YAML::Node& node,
-                                         const std::string& source = "event converter options");
+                                         const std::string& source = "event converter options",
+                                         const std::string& path = "event_converter");
 };
 
-// Throws twist::InputError("event converter options", field, problem) on an invalid value.
+// Throws twist::InputError("options", "", "event_converter.key: problem") on an invalid value.
 void validate(const EventConverterOptions& options);
 // YAML (`key: value` lines) that from_yaml reads back to the same options.
 std::string to_yaml(const EventConverterOptions& options);

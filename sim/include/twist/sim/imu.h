@@ -35,9 +35,11 @@ struct ImuOptions {
   // 3.8785e-5 rad/s^2/sqrt(Hz), turn-on 8.7e-3 rad/s; accel 4.0e-3 m/s^2/sqrt(Hz),
   // 6.0e-3 m/s^3/sqrt(Hz), turn-on 0.196 m/s^2.
   static ImuOptions realistic();
+  static const io::Fields<ImuOptions>& fields();  // YAML keys, units, comments, checks
   // Keys as above; "preset: none|realistic" first, then any field overrides it.
-  static ImuOptions from_yaml(const YAML::Node& n, const std::string& file = "<yaml>");
-  std::string to_yaml() const;
+  static ImuOptions from_yaml(const YAML::Node& n, const std::string& file = "<yaml>",
+                              const std::string& path = "imu");
+  std::string to_yaml() const;  // one-line flow map, read back the same
   // The sequence.yaml description of this IMU.
   ImuCalibration calibration() const;
 };

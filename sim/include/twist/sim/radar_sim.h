@@ -22,6 +22,7 @@
 
 #include "twist/calibration.h"
 #include "twist/frames.h"
+#include "twist/io/options_fwd.h"
 #include "twist/types.h"
 
 namespace twist::sim {
@@ -71,15 +72,15 @@ struct RadarSimOptions {
   // 0.05 m/s, P_d up to 0.95, 20 false alarms per scan, at most 800 detections.
   static RadarSimOptions realistic();
 
-  // YAML with the field names above (noise: {range, azimuth, elevation, doppler}); an optional
-  // `preset: none | realistic` gives the starting values. Unknown keys, bad values and invalid
-  // options throw InputError naming the file (or "<yaml>") and the line.
-  static RadarSimOptions from_yaml_file(const std::string& path);
-  static RadarSimOptions from_yaml_string(const std::string& text,
-                                          const std::string& name = "<yaml>");
-  std::string to_yaml() const;  // loadable by from_yaml_string
+  static const io::Fields<RadarSimOptions>& fields();  // YAML keys, units, comments, checks
+  // YAML with the field names above (noise: {range, azimuth, elevation, doppler}); a
+  // `preset: none | realistic` gives the starting values. InputError "file:line: path.key: problem".
+  static RadarSimOptions from_yaml(const YAML::Node& node, const std::string& source = "<yaml>",
+                                   const std::string& path = "radar_sim");
+  static RadarSimOptions from_yaml_file(const std::string& path);  // keys at the root
+  std::string to_yaml() const;  // block YAML with comments, read back the same
 
-  // Empty when valid, else "<field>: <problem>".
+  // Empty when valid, else "radar_sim.<field>: <problem>".
   std::string validate() const;
 };
 

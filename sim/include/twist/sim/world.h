@@ -71,7 +71,8 @@ struct WorldOptions {
   // An ARS548-like radar at the origin of B (B is the radar frame).
   static RadarCalibration default_radar();
   static Pose default_initial_pose();  // 1 m above the origin, level
-  // Missing keys keep their defaults; unknown keys and bad values throw InputError(file, key, why).
+  static const io::Fields<WorldOptions>& fields();  // YAML keys, units, comments, checks
+  // Missing keys keep their defaults (scene_xml is not read); InputError "file:line: key: problem".
   static WorldOptions from_yaml(const YAML::Node& n, const std::string& file = "<yaml>");
   static WorldOptions load(const std::filesystem::path& yaml_file);
   std::string to_yaml() const;
