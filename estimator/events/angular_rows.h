@@ -36,6 +36,19 @@ struct Rows {
   PatchGroups groups;
   double prior_h = 0;  // 1 / sigma_rho^2 of the inverse-depth prior N(0, sigma_rho^2) (0: none)
   double prior_m = 0;  // its mean
+  // n rows of zeros with y = q = 1; each form then writes the entries it uses.
+  void reset(std::size_t n) {
+    b.assign(n, Vec3::Zero());
+    a.assign(n, 0.0);
+    y.assign(n, 1.0);
+    q.assign(n, 1.0);
+    c.assign(n, 0.0);
+    var0.assign(n, 0.0);
+    Bm.assign(n, M23::Zero());
+    Av.assign(n, Vec2::Zero());
+    S.assign(n, Mat2::Zero());
+    x.assign(n, Vec2::Zero());
+  }
   std::size_t size() const { return b.size(); }
   int patches() const { return static_cast<int>(groups.start.size()) - 1; }
 };

@@ -101,16 +101,7 @@ AngularSolveResult solve_rotation_normal_flow(const FlowMeasurement* f, std::siz
       return res;
     }
   }
-  R.b.resize(n);
-  R.a.resize(n);
-  R.y.assign(n, 1.0);
-  R.q.resize(n);
-  R.c.assign(n, 0.0);
-  R.var0.resize(n);
-  R.Bm.resize(n);
-  R.Av.resize(n);
-  R.S.resize(n);
-  R.x.resize(n);
+  R.reset(n);
   for (std::size_t i = 0; i < n; ++i) {
     R.Bm[i] = motion_B(f[i].x);
     R.Av[i] = motion_A(f[i].x) * v_C;
@@ -200,16 +191,7 @@ AngularSolveResult solve_rotation_epipolar(const FlowMeasurement* f, std::size_t
   Rows R;
   R.groups = singletons(static_cast<std::size_t>(P));
   const std::size_t np = static_cast<std::size_t>(P);
-  R.b.resize(np);
-  R.a.assign(np, 0.0);
-  R.y.resize(np);
-  R.q.assign(np, 1.0);
-  R.c.resize(np);
-  R.var0.resize(np);
-  R.Bm.assign(np, M23::Zero());
-  R.Av.assign(np, Vec2::Zero());
-  R.S.assign(np, Mat2::Zero());
-  R.x.resize(np);
+  R.reset(np);
   for (int k = 0; k < P; ++k) {
     const Vec3 X(pf[k].x.x(), pf[k].x.y(), 1.0);
     const Vec3 c = X.cross(vh);

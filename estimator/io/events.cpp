@@ -11,6 +11,18 @@
 namespace twist::io {
 namespace {
 
+// io(memory space, file space) on entries [off, off + cnt) of a 1-D dataset (a read or a write).
+template <class Io>
+herr_t on_slab(hid_t dataset, hsize_t off, hsize_t cnt, Io io) {
+  const hid_t fspace = H5Dget_space(dataset);
+  H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &off, nullptr, &cnt, nullptr);
+  const hid_t mspace = H5Screate_simple(1, &cnt, nullptr);
+  const herr_t err = io(mspace, fspace);
+  H5Sclose(mspace);
+  H5Sclose(fspace);
+  return err;
+}
+
 // HDF5 prints its own error stack to stderr by default; we report errors ourselves.
 class QuietHdf5 {
  public:
@@ -95,12 +107,9 @@ struct EventReader::Impl {
   template <class T>
   void read_slab(int i, hid_t type, hsize_t off, hsize_t cnt, std::vector<T>& buf) {
     buf.resize(cnt);
-    const hid_t fspace = H5Dget_space(ds[i]);
-    H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &off, nullptr, &cnt, nullptr);
-    const hid_t mspace = H5Screate_simple(1, &cnt, nullptr);
-    const herr_t err = H5Dread(ds[i], type, mspace, fspace, H5P_DEFAULT, buf.data());
-    H5Sclose(mspace);
-    H5Sclose(fspace);
+    const herr_t err = on_slab(ds[i], off, cnt, [&](hid_t mspace, hid_t fspace) {
+      return H5Dread(ds[i], type, mspace, fspace, H5P_DEFAULT, buf.data());
+    });
     if (err < 0) fail_h5(kNames[i], off, "read error");
   }
 
@@ -244,12 +253,9 @@ struct EventWriter::Impl {
   void append(int i, hid_t type, const std::vector<T>& buf) {
     const hsize_t off = count, cnt = buf.size(), total = count + buf.size();
     H5Dset_extent(ds[i], &total);
-    const hid_t fspace = H5Dget_space(ds[i]);
-    H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &off, nullptr, &cnt, nullptr);
-    const hid_t mspace = H5Screate_simple(1, &cnt, nullptr);
-    const herr_t err = H5Dwrite(ds[i], type, mspace, fspace, H5P_DEFAULT, buf.data());
-    H5Sclose(mspace);
-    H5Sclose(fspace);
+    const herr_t err = on_slab(ds[i], off, cnt, [&](hid_t mspace, hid_t fspace) {
+      return H5Dwrite(ds[i], type, mspace, fspace, H5P_DEFAULT, buf.data());
+    });
     if (err < 0) throw InputError(path.string(), std::string("/events/") + kNames[i], "write error");
   }
 

@@ -153,19 +153,35 @@ void write_radar_csv(const fs::path& file, const std::vector<RadarScan>& scans) 
   w.commit();
 }
 
-std::vector<ImuSample> read_imu_csv(const fs::path& file) {
-  std::vector<ImuSample> out;
-  read_rows(file, kImuHeader, Order::kIncreasing,
-            [&](const LineReader& r, TimeNs t) { out.push_back({t, vec3(r, 1), vec3(r, 4)}); });
+// Rows "t, a_x, a_y, a_z, b_x, b_y, b_z" of the records {t, a, b}: IMU samples and twists.
+template <class T>
+std::vector<T> read_two_vec3(const fs::path& file, const std::vector<std::string>& header, bool allow_nan, Vec3 T::*a, Vec3 T::*b) {
+  std::vector<T> out;
+  read_rows(file, header, Order::kIncreasing, [&](const LineReader& r, TimeNs t) {
+    T m{};
+    m.t = t;
+    m.*a = vec3(r, 1, allow_nan);
+    m.*b = vec3(r, 4, allow_nan);
+    out.push_back(m);
+  });
   return out;
 }
 
-void write_imu_csv(const fs::path& file, const std::vector<ImuSample>& imu) {
-  write_rows(file, kImuHeader, imu, [](std::string& s, const ImuSample& m) {
+template <class T>
+void write_two_vec3(const fs::path& file, const std::vector<std::string>& header, const std::vector<T>& rows, Vec3 T::*a, Vec3 T::*b) {
+  write_rows(file, header, rows, [a, b](std::string& s, const T& m) {
     append_int(s, m.t);
-    put3(s, m.gyro);
-    put3(s, m.acc);
+    put3(s, m.*a);
+    put3(s, m.*b);
   });
+}
+
+std::vector<ImuSample> read_imu_csv(const fs::path& file) {
+  return read_two_vec3(file, kImuHeader, false, &ImuSample::gyro, &ImuSample::acc);
+}
+
+void write_imu_csv(const fs::path& file, const std::vector<ImuSample>& imu) {
+  write_two_vec3(file, kImuHeader, imu, &ImuSample::gyro, &ImuSample::acc);
 }
 
 std::vector<GroundTruthSample> read_groundtruth_csv(const fs::path& file) {
@@ -227,18 +243,11 @@ void write_vector_estimates(const fs::path& file, const std::vector<VectorEstima
 }
 
 std::vector<TwistSample> read_twist_csv(const fs::path& file) {
-  std::vector<TwistSample> out;
-  read_rows(file, kTwistHeader, Order::kIncreasing,
-            [&](const LineReader& r, TimeNs t) { out.push_back({t, vec3(r, 1, true), vec3(r, 4, true)}); });
-  return out;
+  return read_two_vec3(file, kTwistHeader, true, &TwistSample::v, &TwistSample::w);
 }
 
 void write_twist_csv(const fs::path& file, const std::vector<TwistSample>& twist) {
-  write_rows(file, kTwistHeader, twist, [](std::string& s, const TwistSample& w) {
-    append_int(s, w.t);
-    put3(s, w.v);
-    put3(s, w.w);
-  });
+  write_two_vec3(file, kTwistHeader, twist, &TwistSample::v, &TwistSample::w);
 }
 
 // TUM: "t px py pz qx qy qz qw", t in seconds, whitespace-separated, '#' comments allowed.

@@ -73,14 +73,22 @@ void LineReader::expect_header(const std::vector<std::string>& names) const {
   if (fields_.size() < names.size()) fail("missing column '" + names[fields_.size()] + "' (expected header " + want + ")");
 }
 
-double LineReader::get_double(std::size_t i, bool allow_nan) const {
-  std::string_view f = fields_.at(i);
-  double v = 0;
+namespace {
+// The whole field as a number (from_chars; a leading '+' allowed); false when it is not one.
+template <class T>
+bool parse_number(std::string_view f, T& v) {
   const char* b = f.data();
   const char* e = f.data() + f.size();
   if (!f.empty() && *b == '+') ++b;
-  auto [p, ec] = std::from_chars(b, e, v);
-  if (ec != std::errc() || p != e || f.empty()) {
+  const auto [p, ec] = std::from_chars(b, e, v);
+  return !f.empty() && ec == std::errc() && p == e;
+}
+}  // namespace
+
+double LineReader::get_double(std::size_t i, bool allow_nan) const {
+  std::string_view f = fields_.at(i);
+  double v = 0;
+  if (!parse_number(f, v)) {
     fail("column " + std::to_string(i + 1) + ": '" + std::string(f) + "' is not a number");
   }
   if (std::isnan(v) && !allow_nan) fail("column " + std::to_string(i + 1) + " is NaN");
@@ -91,11 +99,7 @@ double LineReader::get_double(std::size_t i, bool allow_nan) const {
 std::int64_t LineReader::get_int(std::size_t i) const {
   std::string_view f = fields_.at(i);
   std::int64_t v = 0;
-  const char* b = f.data();
-  const char* e = f.data() + f.size();
-  if (!f.empty() && *b == '+') ++b;
-  auto [p, ec] = std::from_chars(b, e, v);
-  if (ec != std::errc() || p != e || f.empty()) {
+  if (!parse_number(f, v)) {
     fail("column " + std::to_string(i + 1) + ": '" + std::string(f) + "' is not an integer");
   }
   return v;

@@ -11,14 +11,14 @@
 #include "twist/error.h"
 #include "twist/io/events.h"
 #include "twist/io/options.h"
+#include "twist/wall_clock.h"
 
 namespace twist::est {
 namespace fs = std::filesystem;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using Clock = WallClock;
 
 class Progress {
  public:
@@ -168,7 +168,7 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
     io::write_tum(out_dir / "trajectory_tum.txt", integrate_twist(twist));
   }
   EstimatorSummary sum = pipe.summary();
-  sum.wall_seconds = since(wall0);
+  sum.wall_seconds = seconds_since(wall0);
   sum.sequence_seconds = ns_to_s(info.duration_ns);
   return sum;
 }

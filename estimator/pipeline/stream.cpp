@@ -7,13 +7,13 @@
 
 #include "twist/error.h"
 #include "twist/est/pipeline.h"
+#include "twist/wall_clock.h"
 
 namespace twist::est {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using Clock = WallClock;
 
 std::string at_ns(TimeNs t) { return "t_ns " + std::to_string(t); }
 
@@ -93,7 +93,7 @@ void Pipeline::feed_event_batch(const Event* ev, std::size_t n) {
   efe_->add_events(ev, n);
   sum_.events += n;
   since_chunk_ += n;
-  sum_.events_seconds += since(t0);
+  sum_.events_seconds += seconds_since(t0);
 }
 
 void Pipeline::end_event_batch() {
@@ -101,7 +101,7 @@ void Pipeline::end_event_batch() {
   batch_open_ = false;
   const auto t0 = Clock::now();
   collect_angular();
-  sum_.events_seconds += since(t0);
+  sum_.events_seconds += seconds_since(t0);
   drain_smoother(false);
 }
 
@@ -130,7 +130,7 @@ void Pipeline::drain_smoother(bool final_flush) {
     twist_.push_back(s.sample());
     ++sum_.twist_samples;
   }
-  sum_.smoother_seconds += since(t0);
+  sum_.smoother_seconds += seconds_since(t0);
 }
 
 void Pipeline::feed_scan(const RadarScan& scan) {
@@ -153,7 +153,7 @@ void Pipeline::feed_scan(const RadarScan& scan) {
   const RadarEgoResult r = options_.radar_plain_lsq
                                ? estimate_radar_velocity_lsq(scan, rc, options_.radar)
                                : estimate_radar_velocity(scan, rc, options_.radar, options_.seed + sum_.scans);
-  sum_.radar_seconds += since(t0);
+  sum_.radar_seconds += seconds_since(t0);
   ++sum_.scans;
   if (r.ok) {
     ++sum_.scans_ok;
@@ -194,7 +194,7 @@ void Pipeline::finish() {
     const auto t0 = Clock::now();
     efe_->flush();
     collect_angular();
-    sum_.events_seconds += since(t0);
+    sum_.events_seconds += seconds_since(t0);
   }
   drain_smoother(true);
 }

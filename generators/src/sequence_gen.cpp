@@ -20,14 +20,14 @@
 #include "twist/io/sequence.h"
 #include "twist/sim/imu.h"
 #include "twist/sim/renderer.h"
+#include "twist/wall_clock.h"
 
 namespace twist::gen {
 namespace fs = std::filesystem;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using Clock = WallClock;
 
 // Preview images: the rendered frame, the events of the next 10 ms over it, radar points.
 class Preview {
@@ -305,7 +305,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     auto t0 = Clock::now();
     renderer->render(world, &frame);
     frame.t = t;
-    sum.render_s += since(t0);
+    sum.render_s += seconds_since(t0);
     ++sum.frames;
     t0 = Clock::now();
     ev.clear();
@@ -318,7 +318,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     const GroundTruthSample g = world.ground_truth();
     const SensorTwist c = sensor_twist(g.v_B, g.w_B, K.T_B_S);
     next_frame = t + sim::next_frame_interval(sim::max_flow(frame.depth.data(), K, c.v, c.w), o.sampling);
-    sum.convert_s += since(t0);
+    sum.convert_s += seconds_since(t0);
   };
 
   while (true) {
@@ -328,7 +328,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     if (t > duration) break;
     auto t0 = Clock::now();
     world.step_to(t);
-    sum.physics_s += since(t0);
+    sum.physics_s += seconds_since(t0);
     if (t == tf) render(t);
     if (t == ts) {
       t0 = Clock::now();
@@ -340,7 +340,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
       preview.radar(s, T_B_R);
       scans.push_back(std::move(s));
       ++next_scan;
-      sum.radar_s += since(t0);
+      sum.radar_s += seconds_since(t0);
     }
     auto g = world.take_ground_truth();
     gt.insert(gt.end(), g.begin(), g.end());
@@ -366,7 +366,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
   write_files(o, tmp, out_dir, o.events ? std::optional<CameraCalibration>(K) : std::nullopt,
               o.radar ? std::optional<RadarCalibration>(sim::radar_calibration(ro, "front", T_B_R)) : std::nullopt,
               wo.imu, scans, gt, imu);
-  sum.wall_s = since(wall0);
+  sum.wall_s = seconds_since(wall0);
   return sum;
 }
 
