@@ -18,6 +18,8 @@ PKGS=(
   libegl-dev libegl1 libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # robustness: mutated inputs (zzuf); the readers' libFuzzer targets (clang and its runtimes)
+  zzuf clang libclang-rt-14-dev
 )
 
 if [ "${1:-}" = "--list" ]; then

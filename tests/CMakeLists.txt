@@ -4,6 +4,11 @@
 # and joins the suite without touching this file. GoogleTest cases become ctest tests.
 include(GoogleTest)
 
+add_subdirectory(fuzz)
+if(TWIST_FUZZ)
+  return()  # a fuzzing build holds the fuzz targets only
+endif()
+
 file(GLOB _tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(_t ${_tests})
   get_filename_component(_name ${_t} NAME_WE)
@@ -56,3 +61,11 @@ endif()
 add_test(NAME setup_complete
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_setup.sh ${CMAKE_SOURCE_DIR}/setup.sh ${CMAKE_BINARY_DIR} -- ${_probe})
 set_tests_properties(setup_complete PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# Mutated inputs: twist-estimate and twist-eval on zzuf-mutated files exit 0 or 1, never on a
+# signal (set TWIST_MUTATIONS for more than 20 copies of each file).
+if(TARGET twist-gen AND TARGET twist-eval)
+  add_test(NAME mutated_inputs
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_mutated_inputs.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/tests/mutated_inputs)
+  set_tests_properties(mutated_inputs PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()

@@ -1,0 +1,2 @@
+smoother:
+  loss: none

@@ -1,0 +1,2 @@
+smoother:
+  estimate_time_offsets: true

@@ -1,0 +1,2 @@
+pipeline:
+  use_events: false

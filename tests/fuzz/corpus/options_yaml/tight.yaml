@@ -1,0 +1,2 @@
+smoother:
+  tightly_coupled: true
