@@ -43,7 +43,7 @@ foreach(_t ${_tests})
   gtest_discover_tests(${_name}
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${_labels}" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
-               ENVIRONMENT "TWIST_SHARED_DATA_DIR=${TWIST_SHARED_DATA_DIR}")
+               ENVIRONMENT "TWIST_SHARED_DATA_DIR=${TWIST_SHARED_DATA_DIR};LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endforeach()
 
 # setup.sh is complete: every header, library and config the build used, and every shared
@@ -68,4 +68,12 @@ if(TARGET twist-gen AND TARGET twist-eval)
   add_test(NAME mutated_inputs
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_mutated_inputs.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/tests/mutated_inputs)
   set_tests_properties(mutated_inputs PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
+
+# Atomic outputs: twist-gen and twist-estimate killed at random instants leave whole files or
+# temporary (*.partial) ones, never a half file under a final name.
+if(TARGET twist-gen)
+  add_test(NAME kill_leaves_whole_files
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_kill.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/tests/kill_test)
+  set_tests_properties(kill_leaves_whole_files PROPERTIES LABELS e2e TIMEOUT 600)
 endif()

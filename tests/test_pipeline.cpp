@@ -218,6 +218,44 @@ TEST(Pipeline, BadInputNamesTheFileAndWritesNothing) {
   EXPECT_THROW(run_estimator(seq.parent_path() / "missing", out, opt), InputError);
 }
 
+// Degenerate inputs (issue 19): an input that is there but gives nothing is a warning that
+// names it, the other inputs still give their outputs; nothing at all to use is an error.
+TEST(Pipeline, EmptyInputsWarnOrRefuseByName) {
+  const auto seq = make_radar_event_sequence("pipe_empty");
+  EstimatorOptions opt;
+  opt.progress = false;
+  auto has = [](const std::vector<std::string>& w, const std::string& words) {
+    for (const auto& s : w)
+      if (s.find(words) != std::string::npos) return true;
+    return false;
+  };
+  // Empty event file: linear velocity and twist still come from the radar.
+  fs::remove(seq / "events.h5");
+  std::ofstream(seq / "events.txt").close();
+  const auto out = seq.parent_path() / "est_no_events";
+  EstimatorSummary s = run_estimator(seq, out, opt);
+  EXPECT_TRUE(has(s.warnings, (seq / "events.txt").string() + ": no events")) << ::testing::PrintToString(s.warnings);
+  EXPECT_GT(io::read_vector_estimates(out / "front_linear.csv").size(), 5u);
+  EXPECT_TRUE(io::read_vector_estimates(out / "front_angular.csv").empty());
+  EXPECT_GT(io::read_twist_csv(out / "twist.csv").size(), 10u);
+  // A radar.csv without detections beside the empty event file: nothing to estimate from.
+  io::write_radar_csv(seq / "radar.csv", {});
+  try {
+    run_estimator(seq, seq.parent_path() / "est_nothing", opt);
+    FAIL() << "an empty radar.csv and an empty event file were accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("nothing to estimate from"), std::string::npos) << e.what();
+  }
+  // Data shorter than one knot spacing (one scan): a warning that says so beside the one sample.
+  const auto shortseq = make_radar_sequence("pipe_short", 3);
+  std::vector<RadarScan> scans = io::read_radar_csv(shortseq / "radar.csv", io::read_sequence_info(shortseq / "sequence.yaml").radars);
+  scans.resize(1);
+  io::write_radar_csv(shortseq / "radar.csv", scans);
+  s = run_estimator(shortseq, shortseq.parent_path() / "est", opt);
+  EXPECT_TRUE(has(s.warnings, "less than one knot spacing")) << ::testing::PrintToString(s.warnings);
+  EXPECT_LE(s.twist_samples, 1u);
+}
+
 TEST(Pipeline, ConfigFileErrorsNameTheFile) {
   const auto dir = test::temp_dir("pipe_cfg");
   std::ofstream(dir / "c.yaml") << "pipeline:\n  use_radar: false\nradr:\n  x: 1\n";

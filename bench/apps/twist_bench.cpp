@@ -15,6 +15,7 @@
 #include <mujoco/mujoco.h>
 
 #include "twist/error.h"
+#include "twist/io/text.h"
 #include "twist/est/angular_velocity.h"
 #include "twist/est/event_frontend.h"
 #include "twist/est/pipeline.h"
@@ -148,9 +149,9 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
     if (!quiet) std::cout << "  " << q.name << " done\n";
   }
   json << "}}\n";
-  std::ofstream(out / "accuracy.json") << json.str();
+  io::write_file_atomic(out / "accuracy.json", json.str());
 
-  std::ofstream md(out / "accuracy.md");
+  std::ostringstream md;
   md << "# twist accuracy on synthetic twins of the paper's sequences\n\n"
      << "Sequences: " << duration << " s each, realistic noise (events, radar, IMU presets), fixed seeds; "
      << "AVE = mean |est - gt| over the ground-truth samples covered. Machine: " << machine_name() << ".\n\n";
@@ -184,8 +185,8 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
   write("Linear velocity AVE (m/s)", true);
   write("Angular velocity AVE (rad/s)", false);
   md << "Plots (estimate against ground truth per axis, error over time): `plots/<sequence>/`.\n";
-  md.close();
-  std::cout << std::ifstream(out / "accuracy.md").rdbuf();
+  io::write_file_atomic(out / "accuracy.md", md.str());
+  std::cout << md.str();
   return 0;
 }
 
@@ -264,8 +265,8 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
   json << "}\n";
   md << "\nA method breaks at the first rate where its relative error exceeds 10%. Plot: `stress.png`.\n";
   fs::create_directories(out);
-  std::ofstream(out / "stress.md") << md.str();
-  std::ofstream(out / "stress.json") << json.str();
+  io::write_file_atomic(out / "stress.md", md.str());
+  io::write_file_atomic(out / "stress.json", json.str());
   eval::plot_scalar(out / "stress.png", "relative angular error vs peak rate", "rel. error [%]", curves, true);
   std::cout << md.str();
   return 0;

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "twist/error.h"
+#include "twist/io/text.h"
 #include "twist/eval/metrics.h"
 #include "twist/eval/plot.h"
 #include "twist/io/sequence.h"
@@ -31,9 +32,7 @@ int main(int argc, char** argv) {
     std::cout << "twist-eval: " << seq << " vs " << est << " (" << gt.size() << " ground-truth samples)\n";
     twist::eval::print_report(std::cout, report);
     if (!json.empty()) {
-      std::ofstream f(json);
-      f << twist::eval::to_json(report);
-      if (!f) throw twist::InputError(json, "", "cannot write");
+      twist::io::write_file_atomic(json, twist::eval::to_json(report));
     }
     if (!plots.empty()) {
       for (const auto& p : twist::eval::write_evaluation_plots(plots, gt, e)) std::cout << "plot: " << p.string() << "\n";

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "twist/error.h"
+#include "twist/io/text.h"
 
 namespace twist::eval {
 namespace {
@@ -75,7 +76,9 @@ void legend(cv::Mat& img, int x, int y, const std::vector<std::pair<std::string,
 
 void save(const std::filesystem::path& png, const cv::Mat& img) {
   if (png.has_parent_path()) std::filesystem::create_directories(png.parent_path());
-  if (!cv::imwrite(png.string(), img)) throw InputError(png.string(), "", "cannot write PNG");
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", img, bytes)) throw InputError(png.string(), "", "cannot encode PNG");
+  io::write_file_atomic(png, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 void range_of(const std::vector<double>& v, double& lo, double& hi) {

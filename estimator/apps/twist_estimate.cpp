@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
     }
     const auto summary = twist::est::run_estimator(seq, out, opt, quiet ? nullptr : &std::cout);
     if (!quiet) summary.print(std::cout);
+    for (const auto& w : summary.warnings) std::cerr << "twist-estimate: warning: " << w << "\n";
   } catch (const std::exception& e) {
     std::cerr << "twist-estimate: error: " << e.what() << "\n";
     return 1;

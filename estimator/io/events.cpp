@@ -145,6 +145,7 @@ struct EventReader::Impl {
       r.expect_fields(4);
       const double ts = r.get_double(0);
       if (ts < 0) r.fail("negative timestamp");
+      if (ts >= kMaxTimeSeconds) r.fail("timestamp " + std::string(r.fields()[0]) + " s is beyond the int64 nanosecond range");
       const TimeNs t = s_to_ns(ts);
       if (t < last_t) r.fail("timestamp is before the previous one: events must be sorted");
       const std::int64_t x = r.get_int(1), y = r.get_int(2), p = r.get_int(3);

@@ -259,6 +259,7 @@ std::vector<StampedPose> read_tum(const fs::path& file) {
     r.expect_fields(8);
     const double ts = r.get_double(0);
     if (ts < 0) r.fail("negative timestamp");
+    if (ts >= kMaxTimeSeconds) r.fail("timestamp " + std::string(r.fields()[0]) + " s is beyond the int64 nanosecond range");
     const TimeNs t = s_to_ns(ts);
     if (t <= last) r.fail("timestamp is not after the previous one: rows must be sorted by time");
     last = t;

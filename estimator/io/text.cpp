@@ -129,6 +129,12 @@ void AtomicWriter::commit() {
   done_ = true;
 }
 
+void write_file_atomic(const fs::path& file, std::string_view bytes) {
+  AtomicWriter w(file);
+  w.out().write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  w.commit();
+}
+
 void append_double(std::string& s, double v) {
   if (std::isnan(v)) {
     s += "nan";

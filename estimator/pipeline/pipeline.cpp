@@ -148,7 +148,9 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
     events.emplace(paths.events, info.camera->width, info.camera->height);
   }
   if (scans.empty() && !events) {
-    throw InputError(paths.dir.string(), "", "nothing to estimate from: no radar.csv and no events (or both disabled)");
+    throw InputError(paths.dir.string(), "", paths.radar.empty() || !opt.use_radar
+                                                 ? "nothing to estimate from: no radar.csv and no events (or both disabled)"
+                                                 : "nothing to estimate from: radar.csv holds no detection and there are no events");
   }
   EstimatorOptions run = opt;
   run.use_events = events.has_value();  // no event front-end without events (the camera's offset still counts)
@@ -159,6 +161,11 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
   const std::vector<VectorEstimate> front_lin = pipe.take_linear(), front_ang = pipe.take_angular();
   const std::vector<TwistSample> twist = pipe.take_twist();
 
+  if (scans.empty() && pipe.summary().events == 0)
+    throw InputError(paths.dir.string(), "", "nothing to estimate from: " +
+                                                 (paths.radar.empty() ? std::string("no radar.csv") : "radar.csv holds no detection") +
+                                                 " and " + paths.events.filename().string() + " no event");
+
   // --- outputs: only complete files, only what the sequence can give ---
   fs::create_directories(out_dir);
   if (!scans.empty()) io::write_vector_estimates(out_dir / "front_linear.csv", front_lin);
@@ -168,6 +175,16 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
     io::write_tum(out_dir / "trajectory_tum.txt", integrate_twist(twist));
   }
   EstimatorSummary sum = pipe.summary();
+  if (opt.use_radar && !paths.radar.empty() && scans.empty())
+    sum.warnings.push_back(paths.radar.string() + ": no radar detections: no linear velocity from the radar");
+  if (events && sum.events == 0)
+    sum.warnings.push_back(paths.events.string() + ": no events: no angular velocity from the camera");
+  if (pipe.runs_smoother() && twist.size() < 2)
+    sum.warnings.push_back("only " + std::to_string(twist.size()) + " twist sample(s) from " +
+                           std::to_string(sum.smoother.updates) +
+                           " smoother update(s): the data span less than one knot spacing (" +
+                           io::number_text(static_cast<std::int64_t>(opt.smoother.knot_spacing_ns)) +
+                           " ns) or gave no usable measurement");
   sum.wall_seconds = seconds_since(wall0);
   sum.sequence_seconds = ns_to_s(info.duration_ns);
   return sum;

@@ -31,7 +31,8 @@ foreach(_src ${_fuzz})
     add_test(NAME fuzz.${_reader}
              COMMAND ${_exe} -max_total_time=${TWIST_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
                      -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz_artifacts/${_reader}- ${_work} ${_corpus} ${_crashers})
-    set_tests_properties(fuzz.${_reader} PROPERTIES LABELS fuzz TIMEOUT 0)
+    set_tests_properties(fuzz.${_reader} PROPERTIES LABELS fuzz TIMEOUT 0
+                         ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/../lsan.supp")
   else()
     add_executable(${_exe} ${_src} ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
     add_test(NAME fuzz_replay.${_reader} COMMAND ${_exe} ${_corpus} ${_crashers})

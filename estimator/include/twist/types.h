@@ -19,6 +19,9 @@ using Quat = Eigen::Quaterniond;
 
 constexpr TimeNs kNsPerS = 1000000000;
 inline double ns_to_s(TimeNs t) { return static_cast<double>(t) * 1e-9; }
+// Largest |t| in seconds whose nanosecond count fits an int64 (about 292 years); a reader
+// refuses a time beyond it (converting it would be undefined behaviour).
+constexpr double kMaxTimeSeconds = 9.2e9;
 // Rounds to the nearest nanosecond (truncation would turn 0.1 s into 99999999 ns).
 inline TimeNs s_to_ns(double s) { return static_cast<TimeNs>(s * 1e9 + (s >= 0 ? 0.5 : -0.5)); }
 

@@ -70,6 +70,9 @@ struct EstimatorSummary {
   double wall_seconds = 0;
   double sequence_seconds = 0;
   double radar_seconds = 0, events_seconds = 0, smoother_seconds = 0;  // time in each part
+  // What the run could not give though its inputs were there (an empty event file, a radar.csv
+  // without detections, no twist); twist-estimate prints each as a warning and exits 0.
+  std::vector<std::string> warnings;
   void print(std::ostream& os) const;
 };
 

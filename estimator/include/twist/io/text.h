@@ -67,6 +67,9 @@ class AtomicWriter {
   bool done_ = false;
 };
 
+// The whole of `bytes` as FILE, through an AtomicWriter (reports, plots, JSON).
+void write_file_atomic(const fs::path& file, std::string_view bytes);
+
 // Shortest text that reads back as the same double ("nan" for NaN).
 void append_double(std::string& s, double v);
 void append_int(std::string& s, std::int64_t v);
