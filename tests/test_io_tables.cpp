@@ -225,6 +225,53 @@ TEST(IoTables, ImuTwistEstimatesAndTumRoundTrip) {
   EXPECT_FALSE(est.front_angular);
 }
 
+// The streaming forms give what the whole-file forms give: RadarReader the scans of
+// read_radar_csv (radars interleaved at one instant, rows of one scan not adjacent), and
+// TableWriter, row by row, the bytes of write_twist_csv.
+TEST(IoTables, StreamingReaderAndWriterMatchTheWholeFileForms) {
+  const auto dir = test::temp_dir("radar_stream");
+  const auto info = sample_info();
+  write_text(dir / "radar.csv",
+             "t_ns,radar,x,y,z,doppler,snr_db\n"
+             "0,0,1,2,3,0.5,nan\n0,1,4,5,0,0.25,10\n0,0,6,7,8,-1,11\n"
+             "50,1,1,1,0,0,nan\n"
+             "90,0,2,2,2,1,12\n90,0,3,3,3,2,13\n");
+  const auto whole = io::read_radar_csv(dir / "radar.csv", info.radars);
+  io::RadarReader r(dir / "radar.csv", info.radars);
+  std::vector<RadarScan> streamed;
+  for (RadarScan s; r.read(s);) streamed.push_back(s);
+  ASSERT_EQ(whole.size(), 4u);
+  ASSERT_EQ(streamed.size(), whole.size());
+  for (std::size_t k = 0; k < whole.size(); ++k) {
+    EXPECT_EQ(streamed[k].t, whole[k].t);
+    EXPECT_EQ(streamed[k].radar, whole[k].radar);
+    EXPECT_EQ(streamed[k].points, whole[k].points);
+    EXPECT_EQ(streamed[k].doppler, whole[k].doppler);
+  }
+  EXPECT_EQ(whole[0].size(), 2u);  // rows 1 and 3: one scan of radar 0 at t = 0
+  EXPECT_EQ(whole[1].radar, 1);
+  EXPECT_EQ(whole[3].size(), 2u);
+
+  std::vector<TwistSample> tw;
+  for (int k = 0; k < 5; ++k) tw.push_back({k * 1000, Vec3(k, 0.5, -1), Vec3(0, 1e-3 * k, nan())});
+  io::write_twist_csv(dir / "whole.csv", tw);
+  {
+    io::TableWriter<TwistSample> w(dir / "rows.csv");
+    for (const auto& x : tw) w.write(x);
+    EXPECT_FALSE(fs::exists(dir / "rows.csv"));  // FILE.partial until close()
+    w.close();
+  }
+  EXPECT_EQ(test::slurp(dir / "rows.csv"), test::slurp(dir / "whole.csv"));
+  // Unclosed (an error on the way), nothing stays under the final name nor the partial one.
+  {
+    io::TableWriter<TwistSample> w(dir / "dropped.csv");
+    w.write(tw[1]);
+    EXPECT_THROW(w.write(tw[0]), InputError);  // out of time order
+  }
+  EXPECT_FALSE(fs::exists(dir / "dropped.csv"));
+  EXPECT_FALSE(fs::exists(dir / "dropped.csv.partial"));
+}
+
 TEST(IoTables, WriteIsAtomic) {
   const auto dir = test::temp_dir("atomic");
   io::write_twist_csv(dir / "twist.csv", {{1, Vec3::Zero(), Vec3::Zero()}});

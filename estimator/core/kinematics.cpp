@@ -10,25 +10,29 @@ Mat3 exp_so3(const Vec3& phi) {
   return Eigen::AngleAxisd(a, phi / a).toRotationMatrix();
 }
 
+StampedPose TwistIntegrator::add(const TwistSample& w) {
+  if (started_) {
+    const double dt = ns_to_s(w.t - last_.t);
+    Vec3 v = 0.5 * (w.v + last_.v), wm = 0.5 * (w.w + last_.w);
+    if (!v.allFinite()) v.setZero();
+    if (!wm.allFinite()) wm.setZero();
+    const Mat3 dR = exp_so3(wm * dt);
+    // Midpoint rule on the rotation: the velocity acts at the mid-interval orientation.
+    p_ += R_ * exp_so3(0.5 * wm * dt) * v * dt;
+    R_ = R_ * dR;
+    Eigen::JacobiSVD<Mat3> svd(R_, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    R_ = svd.matrixU() * svd.matrixV().transpose();
+  }
+  const bool first = !started_;
+  started_ = true;
+  last_ = w;
+  return {w.t, {first ? Quat(R_) : Quat(R_).normalized(), p_}};
+}
+
 std::vector<StampedPose> integrate_twist(const std::vector<TwistSample>& twist) {
   std::vector<StampedPose> out;
-  if (twist.empty()) return out;
-  Mat3 R = Mat3::Identity();
-  Vec3 p = Vec3::Zero();
-  out.push_back({twist[0].t, {Quat(R), p}});
-  for (std::size_t k = 1; k < twist.size(); ++k) {
-    const double dt = ns_to_s(twist[k].t - twist[k - 1].t);
-    Vec3 v = 0.5 * (twist[k].v + twist[k - 1].v), w = 0.5 * (twist[k].w + twist[k - 1].w);
-    if (!v.allFinite()) v.setZero();
-    if (!w.allFinite()) w.setZero();
-    const Mat3 dR = exp_so3(w * dt);
-    // Midpoint rule on the rotation: the velocity acts at the mid-interval orientation.
-    p += R * exp_so3(0.5 * w * dt) * v * dt;
-    R = R * dR;
-    Eigen::JacobiSVD<Mat3> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    R = svd.matrixU() * svd.matrixV().transpose();
-    out.push_back({twist[k].t, {Quat(R).normalized(), p}});
-  }
+  TwistIntegrator integrator;
+  for (const auto& w : twist) out.push_back(integrator.add(w));
   return out;
 }
 

@@ -2,7 +2,9 @@
 // table shares: the header, the column count, finite numbers, and time stamps that are
 // non-negative and sorted; each file adds only its own checks.
 #include <cmath>
-#include <functional>
+#include <cstdio>
+#include <limits>
+#include <memory>
 #include <string>
 
 #include "twist/error.h"
@@ -28,28 +30,46 @@ std::string header_line(const std::vector<std::string>& h) {
 
 enum class Order { kNonDecreasing, kIncreasing };
 
-// Calls row(reader, t_ns) for each data line after the header.
-void read_rows(const fs::path& file, const std::vector<std::string>& header, Order order,
-               const std::function<void(const LineReader&, TimeNs)>& row) {
-  LineReader r(file, ',');
-  if (!r.next()) {
-    std::string h = header_line(header);
-    h.pop_back();
-    throw InputError(file.string(), 1, "empty file (expected header " + h + ")");
-  }
-  r.expect_header(header);
-  TimeNs last = -1;
-  while (r.next()) {
-    r.expect_fields(header.size());
-    const TimeNs t = r.get_int(0);
-    if (t < 0) r.fail("negative timestamp " + std::to_string(t));
-    if (last >= 0 && (t < last || (order == Order::kIncreasing && t == last))) {
-      r.fail("timestamp " + std::to_string(t) + " is not after the previous one (" + std::to_string(last) +
-             "): rows must be sorted by time");
+// The data lines after the header, one at a time, with what every table checks: the header, the
+// column count, and time stamps that are non-negative and sorted.
+class RowReader {
+ public:
+  RowReader(const fs::path& file, const std::vector<std::string>& header, Order order)
+      : r_(file, ','), columns_(header.size()), order_(order) {
+    if (!r_.next()) {
+      std::string h = header_line(header);
+      h.pop_back();
+      throw InputError(file.string(), 1, "empty file (expected header " + h + ")");
     }
-    last = t;
-    row(r, t);
+    r_.expect_header(header);
   }
+  // The next row's time; false at the end of the file.
+  bool next(TimeNs& t) {
+    if (!r_.next()) return false;
+    r_.expect_fields(columns_);
+    t = r_.get_int(0);
+    if (t < 0) r_.fail("negative timestamp " + std::to_string(t));
+    if (last_ >= 0 && (t < last_ || (order_ == Order::kIncreasing && t == last_))) {
+      r_.fail("timestamp " + std::to_string(t) + " is not after the previous one (" + std::to_string(last_) +
+              "): rows must be sorted by time");
+    }
+    last_ = t;
+    return true;
+  }
+  const LineReader& line() const { return r_; }
+
+ private:
+  LineReader r_;
+  std::size_t columns_;
+  Order order_;
+  TimeNs last_ = -1;
+};
+
+// Calls row(reader, t_ns) for each data line after the header.
+template <class Row>
+void read_rows(const fs::path& file, const std::vector<std::string>& header, Order order, Row row) {
+  RowReader rows(file, header, order);
+  for (TimeNs t = 0; rows.next(t);) row(rows.line(), t);
 }
 
 // Columns i..i+3 as (qx, qy, qz, qw); refuses a quaternion that is not unit.
@@ -73,28 +93,23 @@ void put3(std::string& s, const Vec3& v) {
   put(s, v.z());
 }
 
-// Writes rows in time order; the writer refuses what the reader would refuse.
-template <class T, class F>
-void write_rows(const fs::path& file, const std::vector<std::string>& header, const std::vector<T>& rows, F fmt) {
-  AtomicWriter w(file);
-  std::string s = header_line(header);
-  for (const auto& r : rows) {
-    fmt(s, r);
-    s += '\n';
-    if (s.size() > (1 << 20)) {
-      w.out() << s;
-      s.clear();
-    }
-  }
-  w.out() << s;
-  w.commit();
-}
-
 }  // namespace
 
-std::vector<RadarScan> read_radar_csv(const fs::path& file, const std::vector<RadarCalibration>& radars) {
-  std::vector<RadarScan> scans;
-  read_rows(file, kRadarHeader, Order::kNonDecreasing, [&](const LineReader& r, TimeNs t) {
+// Scans are complete when a row of a later t_ns comes (radars may interleave at one time), so
+// the reader holds the scans of one instant: memory for one instant, not for the file.
+struct RadarReader::Impl {
+  Impl(const fs::path& file, std::vector<RadarCalibration> r)
+      : rows(file, kRadarHeader, Order::kNonDecreasing), radars(std::move(r)) {}
+  RowReader rows;
+  std::vector<RadarCalibration> radars;
+  std::vector<RadarScan> ready;  // complete scans of one instant, handed out from the front
+  std::size_t next_ready = 0;
+  std::vector<RadarScan> open;   // scans of the newest instant
+  bool done = false;
+
+  // Adds the current row to its scan (of the instant `t`).
+  void add(TimeNs t) {
+    const LineReader& r = rows.line();
     const std::int64_t idx = r.get_int(1);
     if (idx < 0 || idx >= static_cast<std::int64_t>(radars.size())) {
       r.fail("radar index " + std::to_string(idx) + " is not defined in sequence.yaml (" +
@@ -104,53 +119,60 @@ std::vector<RadarScan> read_radar_csv(const fs::path& file, const std::vector<Ra
     const double d = r.get_double(5);
     const double snr = r.get_double(6, true);
     if (radars[idx].dims == 2 && p.z() != 0.0) r.fail("z must be 0 for the 2-D radar '" + radars[idx].name + "'");
-    // A scan is the run of rows with one (t_ns, radar); radars may interleave at one time.
     RadarScan* scan = nullptr;
-    for (auto it = scans.rbegin(); it != scans.rend() && it->t == t; ++it) {
-      if (it->radar == idx) {
-        scan = &*it;
-        break;
-      }
-    }
+    for (auto& sc : open)
+      if (sc.radar == idx) scan = &sc;
     if (!scan) {
-      scans.push_back({});
-      scan = &scans.back();
+      open.push_back({});
+      scan = &open.back();
       scan->t = t;
       scan->radar = static_cast<int>(idx);
     }
     scan->points.push_back(p);
     scan->doppler.push_back(d);
     scan->snr_db.push_back(snr);
-  });
-  return scans;
+  }
+  // Reads rows until the open instant is complete; false when no scan is left.
+  bool fill() {
+    ready.clear();
+    next_ready = 0;
+    for (TimeNs t = 0; !done;) {
+      if (!rows.next(t)) {
+        done = true;
+        break;
+      }
+      if (!open.empty() && t != open.front().t) {
+        ready.swap(open);
+        open.clear();
+        add(t);
+        return true;
+      }
+      add(t);
+    }
+    ready.swap(open);
+    open.clear();
+    return !ready.empty();
+  }
+};
+
+RadarReader::RadarReader(const fs::path& file, std::vector<RadarCalibration> radars)
+    : impl_(std::make_unique<Impl>(file, std::move(radars))) {}
+RadarReader::~RadarReader() = default;
+RadarReader::RadarReader(RadarReader&&) noexcept = default;
+RadarReader& RadarReader::operator=(RadarReader&&) noexcept = default;
+
+bool RadarReader::read(RadarScan& out) {
+  Impl& m = *impl_;
+  if (m.next_ready == m.ready.size() && !m.fill()) return false;
+  out = std::move(m.ready[m.next_ready++]);
+  return true;
 }
 
-void write_radar_csv(const fs::path& file, const std::vector<RadarScan>& scans) {
-  AtomicWriter w(file);
-  std::string s = header_line(kRadarHeader);
-  TimeNs last = -1;
-  for (const auto& sc : scans) {
-    if (sc.t < last) throw InputError(file.string(), "", "scans to write are not sorted by time");
-    if (sc.doppler.size() != sc.size() || (!sc.snr_db.empty() && sc.snr_db.size() != sc.size())) {
-      throw InputError(file.string(), "", "scan at t_ns " + std::to_string(sc.t) + " has mismatched field sizes");
-    }
-    last = sc.t;
-    for (std::size_t i = 0; i < sc.size(); ++i) {
-      append_int(s, sc.t);
-      s += ',';
-      append_int(s, sc.radar);
-      put3(s, sc.points[i]);
-      put(s, sc.doppler[i]);
-      put(s, sc.snr_db.empty() ? nan() : sc.snr_db[i]);
-      s += '\n';
-    }
-    if (s.size() > (1 << 20)) {
-      w.out() << s;
-      s.clear();
-    }
-  }
-  w.out() << s;
-  w.commit();
+std::vector<RadarScan> read_radar_csv(const fs::path& file, const std::vector<RadarCalibration>& radars) {
+  std::vector<RadarScan> scans;
+  RadarReader r(file, radars);
+  for (RadarScan s; r.read(s);) scans.push_back(std::move(s));
+  return scans;
 }
 
 // Rows "t, a_x, a_y, a_z, b_x, b_y, b_z" of the records {t, a, b}: IMU samples and twists.
@@ -167,21 +189,8 @@ std::vector<T> read_two_vec3(const fs::path& file, const std::vector<std::string
   return out;
 }
 
-template <class T>
-void write_two_vec3(const fs::path& file, const std::vector<std::string>& header, const std::vector<T>& rows, Vec3 T::*a, Vec3 T::*b) {
-  write_rows(file, header, rows, [a, b](std::string& s, const T& m) {
-    append_int(s, m.t);
-    put3(s, m.*a);
-    put3(s, m.*b);
-  });
-}
-
 std::vector<ImuSample> read_imu_csv(const fs::path& file) {
   return read_two_vec3(file, kImuHeader, false, &ImuSample::gyro, &ImuSample::acc);
-}
-
-void write_imu_csv(const fs::path& file, const std::vector<ImuSample>& imu) {
-  write_two_vec3(file, kImuHeader, imu, &ImuSample::gyro, &ImuSample::acc);
 }
 
 std::vector<GroundTruthSample> read_groundtruth_csv(const fs::path& file) {
@@ -196,19 +205,6 @@ std::vector<GroundTruthSample> read_groundtruth_csv(const fs::path& file) {
     out.push_back(g);
   });
   return out;
-}
-
-void write_groundtruth_csv(const fs::path& file, const std::vector<GroundTruthSample>& gt) {
-  write_rows(file, kGtHeader, gt, [](std::string& s, const GroundTruthSample& g) {
-    append_int(s, g.t);
-    put3(s, g.T_W_B.t);
-    put(s, g.T_W_B.q.x());
-    put(s, g.T_W_B.q.y());
-    put(s, g.T_W_B.q.z());
-    put(s, g.T_W_B.q.w());
-    put3(s, g.v_B);
-    put3(s, g.w_B);
-  });
 }
 
 std::vector<VectorEstimate> read_vector_estimates(const fs::path& file) {
@@ -229,25 +225,8 @@ std::vector<VectorEstimate> read_vector_estimates(const fs::path& file) {
   return out;
 }
 
-void write_vector_estimates(const fs::path& file, const std::vector<VectorEstimate>& est) {
-  write_rows(file, kVecHeader, est, [](std::string& s, const VectorEstimate& e) {
-    append_int(s, e.t);
-    put3(s, e.value);
-    put(s, e.cov(0, 0));
-    put(s, e.cov(0, 1));
-    put(s, e.cov(0, 2));
-    put(s, e.cov(1, 1));
-    put(s, e.cov(1, 2));
-    put(s, e.cov(2, 2));
-  });
-}
-
 std::vector<TwistSample> read_twist_csv(const fs::path& file) {
   return read_two_vec3(file, kTwistHeader, true, &TwistSample::v, &TwistSample::w);
-}
-
-void write_twist_csv(const fs::path& file, const std::vector<TwistSample>& twist) {
-  write_two_vec3(file, kTwistHeader, twist, &TwistSample::v, &TwistSample::w);
 }
 
 // TUM: "t px py pz qx qy qz qw", t in seconds, whitespace-separated, '#' comments allowed.
@@ -272,12 +251,83 @@ std::vector<StampedPose> read_tum(const fs::path& file) {
   return out;
 }
 
-void write_tum(const fs::path& file, const std::vector<StampedPose>& poses) {
-  AtomicWriter w(file);
-  std::string s = "# t px py pz qx qy qz qw\n";
-  char buf[32];
-  for (const auto& p : poses) {
-    // Seconds with nanosecond digits: exact for any t_ns below 2^53 ns (104 days).
+// --- writers ---------------------------------------------------------------------------------
+// One row format per table; TableWriter<Row> buffers rows and writes them to FILE.partial.
+namespace {
+
+template <class Row>
+struct Format;
+
+template <>
+struct Format<RadarScan> {
+  static std::string header() { return header_line(kRadarHeader); }
+  static void rows(std::string& s, const RadarScan& sc, const std::string& file) {
+    if (sc.doppler.size() != sc.size() || (!sc.snr_db.empty() && sc.snr_db.size() != sc.size()))
+      throw InputError(file, "", "scan at t_ns " + std::to_string(sc.t) + " has mismatched field sizes");
+    for (std::size_t i = 0; i < sc.size(); ++i) {
+      append_int(s, sc.t);
+      s += ',';
+      append_int(s, sc.radar);
+      put3(s, sc.points[i]);
+      put(s, sc.doppler[i]);
+      put(s, sc.snr_db.empty() ? nan() : sc.snr_db[i]);
+      s += '\n';
+    }
+  }
+};
+
+template <>
+struct Format<ImuSample> {
+  static std::string header() { return header_line(kImuHeader); }
+  static void rows(std::string& s, const ImuSample& m, const std::string&) {
+    append_int(s, m.t);
+    put3(s, m.gyro);
+    put3(s, m.acc);
+    s += '\n';
+  }
+};
+
+template <>
+struct Format<TwistSample> {
+  static std::string header() { return header_line(kTwistHeader); }
+  static void rows(std::string& s, const TwistSample& w, const std::string&) {
+    append_int(s, w.t);
+    put3(s, w.v);
+    put3(s, w.w);
+    s += '\n';
+  }
+};
+
+template <>
+struct Format<GroundTruthSample> {
+  static std::string header() { return header_line(kGtHeader); }
+  static void rows(std::string& s, const GroundTruthSample& g, const std::string&) {
+    append_int(s, g.t);
+    put3(s, g.T_W_B.t);
+    for (double v : {g.T_W_B.q.x(), g.T_W_B.q.y(), g.T_W_B.q.z(), g.T_W_B.q.w()}) put(s, v);
+    put3(s, g.v_B);
+    put3(s, g.w_B);
+    s += '\n';
+  }
+};
+
+template <>
+struct Format<VectorEstimate> {
+  static std::string header() { return header_line(kVecHeader); }
+  static void rows(std::string& s, const VectorEstimate& e, const std::string&) {
+    append_int(s, e.t);
+    put3(s, e.value);
+    for (double v : {e.cov(0, 0), e.cov(0, 1), e.cov(0, 2), e.cov(1, 1), e.cov(1, 2), e.cov(2, 2)}) put(s, v);
+    s += '\n';
+  }
+};
+
+// TUM: seconds with nanosecond digits (exact for any t_ns below 2^53 ns, 104 days).
+template <>
+struct Format<StampedPose> {
+  static std::string header() { return "# t px py pz qx qy qz qw\n"; }
+  static void rows(std::string& s, const StampedPose& p, const std::string&) {
+    char buf[32];
     std::snprintf(buf, sizeof(buf), "%lld.%09lld", static_cast<long long>(p.t / kNsPerS),
                   static_cast<long long>(p.t % kNsPerS));
     s += buf;
@@ -287,9 +337,63 @@ void write_tum(const fs::path& file, const std::vector<StampedPose>& poses) {
     }
     s += '\n';
   }
-  w.out() << s;
-  w.commit();
+};
+
+template <class Row>
+void write_all(const fs::path& file, const std::vector<Row>& rows) {
+  TableWriter<Row> w(file);
+  for (const auto& r : rows) w.write(r);
+  w.close();
 }
+
+}  // namespace
+
+template <class Row>
+struct TableWriter<Row>::Impl {
+  explicit Impl(const fs::path& file) : out(file), name(file.string()), buf(Format<Row>::header()) {}
+  AtomicWriter out;
+  std::string name;
+  std::string buf;
+  TimeNs last = std::numeric_limits<TimeNs>::min();
+};
+
+template <class Row>
+TableWriter<Row>::TableWriter(const fs::path& file) : impl_(std::make_unique<Impl>(file)) {}
+template <class Row>
+TableWriter<Row>::~TableWriter() = default;
+
+template <class Row>
+void TableWriter<Row>::write(const Row& row) {
+  Impl& w = *impl_;
+  if (row.t < w.last) throw InputError(w.name, "", "rows to write are not sorted by time (t_ns " + std::to_string(row.t) + ")");
+  w.last = row.t;
+  Format<Row>::rows(w.buf, row, w.name);
+  if (w.buf.size() > (1 << 20)) {
+    w.out.out() << w.buf;
+    w.buf.clear();
+  }
+}
+
+template <class Row>
+void TableWriter<Row>::close() {
+  impl_->out.out() << impl_->buf;
+  impl_->buf.clear();
+  impl_->out.commit();
+}
+
+template class TableWriter<RadarScan>;
+template class TableWriter<ImuSample>;
+template class TableWriter<GroundTruthSample>;
+template class TableWriter<VectorEstimate>;
+template class TableWriter<TwistSample>;
+template class TableWriter<StampedPose>;
+
+void write_radar_csv(const fs::path& file, const std::vector<RadarScan>& scans) { write_all(file, scans); }
+void write_imu_csv(const fs::path& file, const std::vector<ImuSample>& imu) { write_all(file, imu); }
+void write_groundtruth_csv(const fs::path& file, const std::vector<GroundTruthSample>& gt) { write_all(file, gt); }
+void write_vector_estimates(const fs::path& file, const std::vector<VectorEstimate>& est) { write_all(file, est); }
+void write_twist_csv(const fs::path& file, const std::vector<TwistSample>& twist) { write_all(file, twist); }
+void write_tum(const fs::path& file, const std::vector<StampedPose>& poses) { write_all(file, poses); }
 
 SequencePaths find_sequence(const fs::path& dir) {
   if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "sequence folder does not exist");

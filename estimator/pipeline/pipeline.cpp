@@ -93,14 +93,17 @@ void EstimatorSummary::print(std::ostream& os) const {
 namespace {
 
 // The body-clock merge of the sequence's streams, as the Pipeline contract asks: the events
-// before each scan, then the scan (a scan goes before the events of its own instant).
-void feed_sequence(Pipeline& pipe, const std::vector<RadarScan>& scans, std::optional<io::EventReader>& events,
-                   const SequenceInfo& info, const EstimatorOptions& opt, Progress& progress) {
+// before each scan, then the scan (a scan goes before the events of its own instant). Both
+// streams are read as they are fed; drain() takes the outputs after every feed.
+template <class Drain>
+void feed_sequence(Pipeline& pipe, std::optional<io::RadarReader>& radar, std::optional<io::EventReader>& events,
+                   const SequenceInfo& info, const EstimatorOptions& opt, Progress& progress, Drain drain) {
   const TimeNs cam_offset = info.camera ? info.camera->time_offset_ns : 0;
   std::vector<Event> buf;
   std::size_t buf_pos = 0;
   bool events_done = !events;
-  std::size_t next_scan = 0;
+  RadarScan scan;
+  bool have_scan = radar && radar->read(scan);
   while (true) {
     if (!events_done && buf_pos == buf.size()) {
       buf_pos = 0;
@@ -110,23 +113,44 @@ void feed_sequence(Pipeline& pipe, const std::vector<RadarScan>& scans, std::opt
       }
     }
     const bool have_event = !events_done && buf_pos < buf.size();
-    const bool have_scan = next_scan < scans.size();
     if (!have_event && !have_scan) break;
-    const TimeNs scan_t = have_scan ? scans[next_scan].t + info.radars[scans[next_scan].radar].time_offset_ns : INT64_MAX;
+    const TimeNs scan_t = have_scan ? scan.t + info.radars[scan.radar].time_offset_ns : INT64_MAX;
     if (have_event && buf[buf_pos].t + cam_offset < scan_t) {
       std::size_t end = buf_pos;
       while (end < buf.size() && buf[end].t + cam_offset < scan_t) ++end;
       pipe.feed_events(buf.data() + buf_pos, end - buf_pos);
       buf_pos = end;
       progress.show(buf[end - 1].t + cam_offset);
-      continue;
+    } else {
+      pipe.feed_scan(scan);
+      have_scan = radar->read(scan);
+      progress.show(scan_t);
     }
-    pipe.feed_scan(scans[next_scan]);
-    ++next_scan;
-    progress.show(scan_t);
+    drain();
   }
   pipe.finish();
+  drain();
 }
+
+// The estimate's files, written as the outputs come (each FILE.partial until commit()); a file
+// that is not committed (no data for it, or an error) is removed.
+struct EstimateFiles {
+  std::optional<io::TableWriter<VectorEstimate>> linear, angular;
+  std::optional<io::TableWriter<TwistSample>> twist;
+  std::optional<io::TableWriter<StampedPose>> trajectory;
+  TwistIntegrator integrator;
+  std::size_t linear_rows = 0, twist_rows = 0;
+
+  void take(Pipeline& pipe) {
+    for (const auto& e : pipe.take_linear()) linear->write(e), ++linear_rows;
+    for (const auto& e : pipe.take_angular()) angular->write(e);
+    for (const auto& w : pipe.take_twist()) {
+      twist->write(w);
+      trajectory->write(integrator.add(w));
+      ++twist_rows;
+    }
+  }
+};
 
 }  // namespace
 
@@ -136,51 +160,51 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
   const io::SequencePaths paths = io::find_sequence(sequence_dir);
   const SequenceInfo info = io::read_sequence_info(paths.yaml);
 
-  // --- inputs ---
-  std::vector<RadarScan> scans;
+  // --- inputs: read as they are fed ---
+  std::optional<io::RadarReader> radar;
   if (opt.use_radar && !paths.radar.empty()) {
     if (info.radars.empty()) throw InputError(paths.yaml.string(), "", "radar.csv exists but sequence.yaml defines no radars");
-    scans = io::read_radar_csv(paths.radar, info.radars);
+    radar.emplace(paths.radar, info.radars);
   }
   std::optional<io::EventReader> events;
   if (opt.use_events && !paths.events.empty()) {
     if (!info.camera) throw InputError(paths.yaml.string(), "", "an event file exists but sequence.yaml has no camera");
     events.emplace(paths.events, info.camera->width, info.camera->height);
   }
-  if (scans.empty() && !events) {
-    throw InputError(paths.dir.string(), "", paths.radar.empty() || !opt.use_radar
-                                                 ? "nothing to estimate from: no radar.csv and no events (or both disabled)"
-                                                 : "nothing to estimate from: radar.csv holds no detection and there are no events");
+  if (!radar && !events) {
+    throw InputError(paths.dir.string(), "", "nothing to estimate from: no radar.csv and no events (or both disabled)");
   }
   EstimatorOptions run = opt;
   run.use_events = events.has_value();  // no event front-end without events (the camera's offset still counts)
   Pipeline pipe(info.camera, info.radars, run);
+
+  // --- outputs: written as produced; only complete files, only what the sequence can give ---
+  EstimateFiles files;
+  files.linear.emplace(out_dir / "front_linear.csv");
+  files.angular.emplace(out_dir / "front_angular.csv");
+  files.twist.emplace(out_dir / "twist.csv");
+  files.trajectory.emplace(out_dir / "trajectory_tum.txt");
   Progress progress(opt.progress && log, 0, std::max<TimeNs>(info.duration_ns, 1));
-  feed_sequence(pipe, scans, events, info, opt, progress);
+  feed_sequence(pipe, radar, events, info, opt, progress, [&] { files.take(pipe); });
   progress.done();
-  const std::vector<VectorEstimate> front_lin = pipe.take_linear(), front_ang = pipe.take_angular();
-  const std::vector<TwistSample> twist = pipe.take_twist();
-
-  if (scans.empty() && pipe.summary().events == 0)
+  const std::size_t scans = pipe.summary().scans;
+  if (scans == 0 && pipe.summary().events == 0)
     throw InputError(paths.dir.string(), "", "nothing to estimate from: " +
-                                                 (paths.radar.empty() ? std::string("no radar.csv") : "radar.csv holds no detection") +
-                                                 " and " + paths.events.filename().string() + " no event");
-
-  // --- outputs: only complete files, only what the sequence can give ---
-  fs::create_directories(out_dir);
-  if (!scans.empty()) io::write_vector_estimates(out_dir / "front_linear.csv", front_lin);
-  if (events) io::write_vector_estimates(out_dir / "front_angular.csv", front_ang);
-  if (pipe.runs_smoother() && !twist.empty()) {
-    io::write_twist_csv(out_dir / "twist.csv", twist);
-    io::write_tum(out_dir / "trajectory_tum.txt", integrate_twist(twist));
+                                                 (radar ? std::string("radar.csv holds no detection") : "no radar.csv") +
+                                                 " and " + (events ? paths.events.filename().string() + " no event" : "no events"));
+  if (radar && scans > 0) files.linear->close();
+  if (events) files.angular->close();
+  if (pipe.runs_smoother() && files.twist_rows > 0) {
+    files.twist->close();
+    files.trajectory->close();
   }
   EstimatorSummary sum = pipe.summary();
-  if (opt.use_radar && !paths.radar.empty() && scans.empty())
+  if (radar && scans == 0)
     sum.warnings.push_back(paths.radar.string() + ": no radar detections: no linear velocity from the radar");
   if (events && sum.events == 0)
     sum.warnings.push_back(paths.events.string() + ": no events: no angular velocity from the camera");
-  if (pipe.runs_smoother() && twist.size() < 2)
-    sum.warnings.push_back("only " + std::to_string(twist.size()) + " twist sample(s) from " +
+  if (pipe.runs_smoother() && files.twist_rows < 2)
+    sum.warnings.push_back("only " + std::to_string(files.twist_rows) + " twist sample(s) from " +
                            std::to_string(sum.smoother.updates) +
                            " smoother update(s): the data span less than one knot spacing (" +
                            io::number_text(static_cast<std::int64_t>(opt.smoother.knot_spacing_ns)) +

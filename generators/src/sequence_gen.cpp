@@ -175,35 +175,54 @@ Trajectory flight(const GenOptions& o, const std::string& scene_dir, sim::WorldO
   return traj;
 }
 
-// The sequence's files into tmp (DIR.partial; events.h5 is written and closed there already),
-// then tmp renamed to out_dir, so that a folder under the final name is always whole.
-void write_files(const GenOptions& o, const fs::path& tmp, const fs::path& out_dir,
-                 const std::optional<CameraCalibration>& camera, const std::optional<RadarCalibration>& radar,
-                 const sim::ImuOptions& imu_opt, const std::vector<RadarScan>& scans,
-                 const std::vector<GroundTruthSample>& gt, const std::vector<ImuSample>& imu) {
-  SequenceInfo info;
-  info.duration_ns = o.duration_ns;
-  info.seed = o.seed;
-  info.scene = o.scene;
-  info.profile = o.profile;
-  info.camera = camera;
-  if (radar) {
-    info.radars.push_back(*radar);
-    io::write_radar_csv(tmp / "radar.csv", scans);
+// The sequence's tables, written into tmp (DIR.partial) as the simulation produces them; then
+// sequence.yaml, and tmp renamed to out_dir, so that a folder under the final name is whole.
+struct SequenceFiles {
+  SequenceFiles(const fs::path& tmp, bool radar, bool imu) : gt(tmp / "groundtruth.csv"), tum(tmp / "groundtruth_tum.txt") {
+    if (radar) scans.emplace(tmp / "radar.csv");
+    if (imu) imus.emplace(tmp / "imu.csv");
   }
-  if (o.imu && !imu.empty()) {
-    info.imu = imu_opt.calibration();
-    io::write_imu_csv(tmp / "imu.csv", imu);
+  void write(const RadarScan& s) { scans->write(s); }
+  void write(const std::vector<GroundTruthSample>& g, const std::vector<ImuSample>& m, GenSummary& sum) {
+    for (const auto& x : g) {
+      gt.write(x);
+      tum.write({x.t, x.T_W_B});
+      sum.peak_rate = std::max(sum.peak_rate, x.w_B.norm());
+    }
+    if (imus)
+      for (const auto& x : m) imus->write(x);
+    sum.gt_samples += g.size();
+    sum.imu_samples += m.size();
   }
-  io::write_groundtruth_csv(tmp / "groundtruth.csv", gt);
-  std::vector<StampedPose> tum;
-  for (const auto& g : gt) tum.push_back({g.t, g.T_W_B});
-  io::write_tum(tmp / "groundtruth_tum.txt", tum);
-  io::write_sequence_info(tmp / "sequence.yaml", info);
-  fs::remove_all(out_dir);
-  if (out_dir.has_parent_path()) fs::create_directories(out_dir.parent_path());
-  fs::rename(tmp, out_dir);
-}
+  void finish(const GenOptions& o, const fs::path& tmp, const fs::path& out_dir, const std::optional<CameraCalibration>& camera,
+              const std::optional<RadarCalibration>& radar, const sim::ImuOptions& imu_opt, std::size_t imu_samples) {
+    SequenceInfo info;
+    info.duration_ns = o.duration_ns;
+    info.seed = o.seed;
+    info.scene = o.scene;
+    info.profile = o.profile;
+    info.camera = camera;
+    if (radar) {
+      info.radars.push_back(*radar);
+      scans->close();
+    }
+    if (imus && imu_samples > 0) {
+      info.imu = imu_opt.calibration();
+      imus->close();
+    }
+    gt.close();
+    tum.close();
+    io::write_sequence_info(tmp / "sequence.yaml", info);
+    fs::remove_all(out_dir);
+    if (out_dir.has_parent_path()) fs::create_directories(out_dir.parent_path());
+    fs::rename(tmp, out_dir);
+  }
+
+  std::optional<io::TableWriter<RadarScan>> scans;
+  std::optional<io::TableWriter<ImuSample>> imus;
+  io::TableWriter<GroundTruthSample> gt;
+  io::TableWriter<StampedPose> tum;
+};
 
 }  // namespace
 
@@ -293,9 +312,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
   }
   Preview preview(tmp / "preview", o.events ? o.preview_frames : 0, duration, K);
 
-  std::vector<RadarScan> scans;
-  std::vector<GroundTruthSample> gt;
-  std::vector<ImuSample> imu;
+  SequenceFiles files(tmp, o.radar, o.imu);
   std::vector<Event> ev;
   sim::Frame frame;
   std::size_t next_scan = 0;
@@ -338,34 +355,23 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
                                 world.body_velocity_fn());
       sum.detections += s.size();
       preview.radar(s, T_B_R);
-      scans.push_back(std::move(s));
+      files.write(s);
+      ++sum.scans;
       ++next_scan;
       sum.radar_s += seconds_since(t0);
     }
-    auto g = world.take_ground_truth();
-    gt.insert(gt.end(), g.begin(), g.end());
-    auto m = world.take_imu();
-    imu.insert(imu.end(), m.begin(), m.end());
+    files.write(world.take_ground_truth(), world.take_imu(), sum);
     if (progress) progress(static_cast<double>(t) / static_cast<double>(duration));
   }
   world.step_to(duration);
-  {
-    auto g = world.take_ground_truth();
-    gt.insert(gt.end(), g.begin(), g.end());
-    auto m = world.take_imu();
-    imu.insert(imu.end(), m.begin(), m.end());
-  }
+  files.write(world.take_ground_truth(), world.take_imu(), sum);
   preview.finish();
-  sum.scans = scans.size();
-  sum.gt_samples = gt.size();
-  sum.imu_samples = imu.size();
-  sum.peak_rate = motion_stats(gt).ang_max;
 
   // --- files ---
   if (o.events) writer->close();
-  write_files(o, tmp, out_dir, o.events ? std::optional<CameraCalibration>(K) : std::nullopt,
-              o.radar ? std::optional<RadarCalibration>(sim::radar_calibration(ro, "front", T_B_R)) : std::nullopt,
-              wo.imu, scans, gt, imu);
+  files.finish(o, tmp, out_dir, o.events ? std::optional<CameraCalibration>(K) : std::nullopt,
+               o.radar ? std::optional<RadarCalibration>(sim::radar_calibration(ro, "front", T_B_R)) : std::nullopt,
+               wo.imu, sum.imu_samples);
   sum.wall_s = seconds_since(wall0);
   return sum;
 }

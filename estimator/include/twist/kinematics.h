@@ -16,4 +16,17 @@ Mat3 exp_so3(const Vec3& phi);
 // over (zero motion).
 std::vector<StampedPose> integrate_twist(const std::vector<TwistSample>& twist);
 
+// The same, one sample at a time (for a twist stream of any length).
+class TwistIntegrator {
+ public:
+  // The pose at sample w (the identity at the first).
+  StampedPose add(const TwistSample& w);
+
+ private:
+  bool started_ = false;
+  TwistSample last_;
+  Mat3 R_ = Mat3::Identity();
+  Vec3 p_ = Vec3::Zero();
+};
+
 }  // namespace twist

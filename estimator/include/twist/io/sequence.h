@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,39 @@ void write_sequence_info(const fs::path& file, const SequenceInfo& info);
 // radar's rows must have z = 0.
 std::vector<RadarScan> read_radar_csv(const fs::path& file, const std::vector<RadarCalibration>& radars);
 void write_radar_csv(const fs::path& file, const std::vector<RadarScan>& scans);
+
+// radar.csv scan by scan, in the order read_radar_csv gives them; memory for one instant's
+// scans, so a recording of any length can stream.
+class RadarReader {
+ public:
+  RadarReader(const fs::path& file, std::vector<RadarCalibration> radars);
+  ~RadarReader();
+  RadarReader(RadarReader&&) noexcept;
+  RadarReader& operator=(RadarReader&&) noexcept;
+  // The next scan; false when none is left. Throws InputError as read_radar_csv.
+  bool read(RadarScan& out);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Any table of this file written row by row as the rows are produced (a radar.csv row is a
+// whole scan): the file is FILE.partial until close() renames it, so a reader never sees half
+// a table under FILE. Rows must come in time order (what the readers check). Row is one of
+// RadarScan, ImuSample, GroundTruthSample, VectorEstimate, TwistSample or StampedPose (TUM).
+template <class Row>
+class TableWriter {
+ public:
+  explicit TableWriter(const fs::path& file);
+  ~TableWriter();
+  void write(const Row& row);
+  void close();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // --- imu.csv: t_ns,wx,wy,wz,ax,ay,az ----------------------------------------------------------
 std::vector<ImuSample> read_imu_csv(const fs::path& file);
