@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 
@@ -188,6 +190,33 @@ TEST(IoEvents, BadHdf5Files) {
   std::ofstream(dir / "junk.h5") << "not hdf5";
   expect_error([&] { io::EventReader r(dir / "junk.h5"); }, (dir / "junk.h5").string(), "not a readable HDF5");
   expect_error([&] { io::EventReader r(dir / "none.h5"); }, (dir / "none.h5").string(), "does not exist");
+}
+
+// Files on which libhdf5 itself crashes (found by fuzz_events_h5, kept in
+// tests/fuzz/hdf5_crashers/): the reader's guard turns the crash into a refusal, exit status 1
+// with a message naming the file, never a signal.
+TEST(IoEvents, CorruptHdf5ThatCrashesLibhdf5IsARefusal) {
+  const fs::path dir = fs::path(TWIST_SOURCE_DIR) / "tests" / "fuzz" / "hdf5_crashers";
+  ASSERT_TRUE(fs::is_directory(dir));
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const fs::path f = test::temp_dir("hdf5_crasher") / "events.h5";
+    fs::copy_file(e.path(), f, fs::copy_options::overwrite_existing);
+    EXPECT_EXIT(
+        {
+          try {
+            io::read_all_events(f, 346, 260);
+          } catch (const InputError& err) {
+            std::fprintf(stderr, "twist: error: %s\n", err.what());
+            std::_Exit(1);
+          }
+          std::_Exit(0);
+        },
+        ::testing::ExitedWithCode(1), "error: .*events\\.h5")
+        << e.path();
+    ++n;
+  }
+  EXPECT_GT(n, 0);
 }
 
 TEST(IoEvents, BadTextFiles) {

@@ -2,7 +2,14 @@
 
 #include <hdf5.h>
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
 #include "twist/error.h"
@@ -23,16 +30,63 @@ herr_t on_slab(hid_t dataset, hsize_t off, hsize_t cnt, Io io) {
   return err;
 }
 
-// HDF5 prints its own error stack to stderr by default; we report errors ourselves.
+// libhdf5 1.10 (Debian 12) can crash on a corrupt file: fuzz_events_h5 found files that make it
+// read through a NULL pointer inside H5Lexists (its metadata cache takes a size from the file
+// and does not check the allocation). While libhdf5 works on a file, a SIGSEGV, SIGBUS or
+// SIGFPE therefore ends the process as a refused input does: "<tool>: error: FILE: ..." and exit
+// status 1, instead of a crash. The outputs stay under their temporary names (*.partial). The
+// handler is process state by nature; it is installed only inside the guard, and the fuzz
+// build leaves it out so that libFuzzer still sees what libhdf5 does.
+class Hdf5CrashGuard {
+ public:
+  explicit Hdf5CrashGuard(const std::string& file) {
+#ifndef TWIST_FUZZING
+    if (depth_++ > 0) return;
+    const std::string m = std::string(program_invocation_short_name) + ": error: " + file +
+                          ": libhdf5 crashed reading this file (a corrupt HDF5 file)\n";
+    length_ = std::min(m.size(), sizeof(message_));
+    std::memcpy(message_, m.data(), length_);
+    struct sigaction sa {};
+    sa.sa_handler = &Hdf5CrashGuard::on_signal;
+    sigemptyset(&sa.sa_mask);
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &sa, &saved_[i]);
+#else
+    (void)file;
+#endif
+  }
+  ~Hdf5CrashGuard() {
+#ifndef TWIST_FUZZING
+    if (--depth_ > 0) return;
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &saved_[i], nullptr);
+#endif
+  }
+  Hdf5CrashGuard(const Hdf5CrashGuard&) = delete;
+  Hdf5CrashGuard& operator=(const Hdf5CrashGuard&) = delete;
+
+ private:
+  static void on_signal(int) {
+    [[maybe_unused]] const ssize_t n = ::write(2, message_, length_);  // async-signal-safe
+    ::_exit(1);
+  }
+  static constexpr int kSignals[3] = {SIGSEGV, SIGBUS, SIGFPE};
+  static inline int depth_ = 0;
+  static inline char message_[1024] = {};
+  static inline std::size_t length_ = 0;
+  static inline struct sigaction saved_[3] = {};
+};
+
+// HDF5 prints its own error stack to stderr by default; we report errors ourselves. Holds the
+// crash guard for the file it works on.
 class QuietHdf5 {
  public:
-  QuietHdf5() {
+  explicit QuietHdf5(const std::string& file) : guard_(file) {
     H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   }
   ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
 
  private:
+  Hdf5CrashGuard guard_;
   H5E_auto2_t func_ = nullptr;
   void* data_ = nullptr;
 };
@@ -59,9 +113,11 @@ struct EventReader::Impl {
   std::vector<std::uint8_t> bp;
 
   ~Impl() {
+    if (file < 0) return;
+    QuietHdf5 quiet(name);
     for (hid_t d : ds)
       if (d >= 0) H5Dclose(d);
-    if (file >= 0) H5Fclose(file);
+    H5Fclose(file);
   }
 
   [[noreturn]] void fail_h5(const char* dataset, hsize_t index, const std::string& problem) const {
@@ -69,7 +125,7 @@ struct EventReader::Impl {
   }
 
   void open_h5() {
-    QuietHdf5 quiet;
+    QuietHdf5 quiet(name);
     file = H5Fopen(name.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file < 0) throw InputError(name, "", "not a readable HDF5 file");
     const hid_t ref_types[4] = {H5T_NATIVE_INT64, H5T_NATIVE_UINT16, H5T_NATIVE_UINT16, H5T_NATIVE_UINT8};
@@ -116,7 +172,7 @@ struct EventReader::Impl {
   bool read_h5(std::vector<Event>& out, std::size_t max) {
     out.clear();
     if (pos >= n) return false;
-    QuietHdf5 quiet;
+    QuietHdf5 quiet(name);
     const hsize_t cnt = std::min<hsize_t>(max, n - pos);
     read_slab(0, H5T_NATIVE_INT64, pos, cnt, bt);
     read_slab(1, H5T_NATIVE_UINT16, pos, cnt, bx);
@@ -227,7 +283,7 @@ struct EventWriter::Impl {
       if (!txt) throw InputError(path.string(), "", "cannot open for writing");
       return;
     }
-    QuietHdf5 quiet;
+    QuietHdf5 quiet(path.string());
     file = H5Fcreate(tmp.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (file < 0) throw InputError(path.string(), "", "cannot create HDF5 file");
     // No modification times in the file: the same events must give the same bytes.
@@ -267,7 +323,7 @@ struct EventWriter::Impl {
       return;
     }
     if (bt.empty()) return;
-    QuietHdf5 quiet;
+    QuietHdf5 quiet(path.string());
     append(0, H5T_NATIVE_INT64, bt);
     append(1, H5T_NATIVE_UINT16, bx);
     append(2, H5T_NATIVE_UINT16, by);

@@ -1,7 +1,8 @@
 # Fuzz targets of the readers: tests/fuzz/fuzz_<reader>.cpp, each an LLVMFuzzerTestOneInput.
 #  - With TWIST_FUZZ=ON (clang): libFuzzer binaries under ASan + UBSan; the test fuzz.<reader>
 #    fuzzes for TWIST_FUZZ_SECONDS from corpus/<reader> (new inputs go to the build folder,
-#    crashers to fuzz_artifacts/).
+#    crashers to fuzz_artifacts/). ASan lets malloc return NULL as a real one does: libhdf5
+#    asks it for sizes read from a corrupt file and reports the failure as an error.
 #  - Otherwise (GCC, the default build): each target linked with replay_main.cpp; the test
 #    fuzz_replay.<reader> runs it on corpus/<reader> and crashers/<reader> (a crasher found once
 #    stays a regression test: copy it to crashers/<reader>/).
@@ -23,6 +24,10 @@ foreach(_src ${_fuzz})
   if(_reader STREQUAL "events_h5")
     set(_corpus ${_h5_seeds})
   endif()
+  set(_inputs ${_corpus})
+  if(EXISTS ${_crashers})
+    list(APPEND _inputs ${_crashers})  # libFuzzer stops on a corpus folder that does not exist
+  endif()
   if(TWIST_FUZZ)
     add_executable(${_exe} ${_src})
     target_link_options(${_exe} PRIVATE -fsanitize=fuzzer)
@@ -30,12 +35,12 @@ foreach(_src ${_fuzz})
     file(MAKE_DIRECTORY ${_work} ${CMAKE_BINARY_DIR}/fuzz_artifacts)
     add_test(NAME fuzz.${_reader}
              COMMAND ${_exe} -max_total_time=${TWIST_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
-                     -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz_artifacts/${_reader}- ${_work} ${_corpus} ${_crashers})
+                     -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz_artifacts/${_reader}- ${_work} ${_inputs})
     set_tests_properties(fuzz.${_reader} PROPERTIES LABELS fuzz TIMEOUT 0
-                         ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/../lsan.supp")
+                         ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/../lsan.supp;ASAN_OPTIONS=allocator_may_return_null=1")
   else()
     add_executable(${_exe} ${_src} ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
-    add_test(NAME fuzz_replay.${_reader} COMMAND ${_exe} ${_corpus} ${_crashers})
+    add_test(NAME fuzz_replay.${_reader} COMMAND ${_exe} ${_inputs})
     set_tests_properties(fuzz_replay.${_reader} PROPERTIES LABELS "fuzz;unit")
   endif()
   target_link_libraries(${_exe} PRIVATE twist_pipeline)
