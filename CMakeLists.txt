@@ -29,6 +29,15 @@ include(TwistHelpers)
 if(TWIST_SANITIZE OR TWIST_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
+  # Eigen switches to its own aligned allocator under ASan (Memory.h: !__SANITIZE_ADDRESS__),
+  # while the uninstrumented libceres keeps malloc: a matrix Ceres allocates and we free would
+  # be freed by the wrong allocator. glibc's (and ASan's) malloc is 16-byte aligned, which is
+  # all Eigen asks for here, so keep Eigen on malloc as in the normal build.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  add_library(twist_sanitizer_options OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/cmake/sanitizer_options.c)
+  target_compile_definitions(twist_sanitizer_options PRIVATE
+    TWIST_LSAN_SUPPRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/tests/lsan.supp")
+  link_libraries(twist_sanitizer_options)  # every target made below
 endif()
 if(TWIST_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")

@@ -43,7 +43,7 @@ foreach(_t ${_tests})
   gtest_discover_tests(${_name}
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${_labels}" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
-               ENVIRONMENT "TWIST_SHARED_DATA_DIR=${TWIST_SHARED_DATA_DIR};LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+               ENVIRONMENT "TWIST_SHARED_DATA_DIR=${TWIST_SHARED_DATA_DIR}")
 endforeach()
 
 # setup.sh is complete: every header, library and config the build used, and every shared

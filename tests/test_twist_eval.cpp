@@ -1,4 +1,4 @@
-// LIBS: twist_io
+// LIBS: twist_io twist_eval
 // LABELS: unit
 // The twist-eval tool: table, JSON keys, absent parts, and bad input with a non-zero exit.
 #include <gtest/gtest.h>

@@ -1,8 +1,7 @@
 # Fuzz targets of the readers: tests/fuzz/fuzz_<reader>.cpp, each an LLVMFuzzerTestOneInput.
 #  - With TWIST_FUZZ=ON (clang): libFuzzer binaries under ASan + UBSan; the test fuzz.<reader>
 #    fuzzes for TWIST_FUZZ_SECONDS from corpus/<reader> (new inputs go to the build folder,
-#    crashers to fuzz_artifacts/). ASan lets malloc return NULL as a real one does: libhdf5
-#    asks it for sizes read from a corrupt file and reports the failure as an error.
+#    crashers to fuzz_artifacts/). The sanitizers' defaults: cmake/sanitizer_options.c.
 #  - Otherwise (GCC, the default build): each target linked with replay_main.cpp; the test
 #    fuzz_replay.<reader> runs it on corpus/<reader> and crashers/<reader> (a crasher found once
 #    stays a regression test: copy it to crashers/<reader>/).
@@ -36,8 +35,7 @@ foreach(_src ${_fuzz})
     add_test(NAME fuzz.${_reader}
              COMMAND ${_exe} -max_total_time=${TWIST_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
                      -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz_artifacts/${_reader}- ${_work} ${_inputs})
-    set_tests_properties(fuzz.${_reader} PROPERTIES LABELS fuzz TIMEOUT 0
-                         ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/../lsan.supp;ASAN_OPTIONS=allocator_may_return_null=1")
+    set_tests_properties(fuzz.${_reader} PROPERTIES LABELS fuzz TIMEOUT 0)
   else()
     add_executable(${_exe} ${_src} ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
     add_test(NAME fuzz_replay.${_reader} COMMAND ${_exe} ${_inputs})
