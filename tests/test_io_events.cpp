@@ -97,6 +97,21 @@ TEST(IoEvents, Hdf5RoundTripAcrossChunkBoundaries) {
     }
   }
   EXPECT_EQ(k, ev.size());
+  // Small reads: the reader reopens the file every 256 reads (to bound libhdf5's memory) and
+  // must go on exactly where it was.
+  io::EventReader small(f, 346, 260);
+  k = 0;
+  int reads = 0;
+  while (small.read(chunk, 999)) {
+    ++reads;
+    for (const auto& e : chunk) {
+      ASSERT_EQ(e.t, ev[k].t);
+      ASSERT_EQ(e.x, ev[k].x);
+      ++k;
+    }
+  }
+  EXPECT_GT(reads, 256);
+  EXPECT_EQ(k, ev.size());
 }
 
 TEST(IoEvents, TextRoundTripNanosecondExact) {

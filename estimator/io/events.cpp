@@ -169,9 +169,32 @@ struct EventReader::Impl {
     if (err < 0) fail_h5(kNames[i], off, "read error");
   }
 
+  // libhdf5 keeps what it learns of a dataset's chunks (index nodes in its metadata cache) for
+  // as long as the file is open: reading a 60 s recording (12 k chunks a dataset) front to back
+  // grew the RSS by 17 MB, 45% of twist-estimate's. A reopen every kReopenEvery reads lets it
+  // go (the file is checked again as at the start); the growth is then 0.3 MB.
+  static constexpr int kReopenEvery = 256;
+  int reads_since_open = 0;
+  void reopen() {
+    {
+      QuietHdf5 quiet(name);
+      for (hid_t& d : ds) {
+        if (d >= 0) H5Dclose(d);
+        d = -1;
+      }
+      H5Fclose(file);
+      file = -1;
+    }
+    const hsize_t had = n;
+    open_h5();
+    if (n != had) throw InputError(name, "", "the file changed while it was read");
+    reads_since_open = 0;
+  }
+
   bool read_h5(std::vector<Event>& out, std::size_t max) {
     out.clear();
     if (pos >= n) return false;
+    if (++reads_since_open > kReopenEvery) reopen();
     QuietHdf5 quiet(name);
     const hsize_t cnt = std::min<hsize_t>(max, n - pos);
     read_slab(0, H5T_NATIVE_INT64, pos, cnt, bt);
