@@ -258,6 +258,14 @@ namespace {
 template <class Row>
 struct Format;
 
+// "t,a_x,a_y,a_z,b_x,b_y,b_z": the row of imu.csv and of twist.csv.
+void put_two_vec3(std::string& s, TimeNs t, const Vec3& a, const Vec3& b) {
+  append_int(s, t);
+  put3(s, a);
+  put3(s, b);
+  s += '\n';
+}
+
 template <>
 struct Format<RadarScan> {
   static std::string header() { return header_line(kRadarHeader); }
@@ -279,23 +287,13 @@ struct Format<RadarScan> {
 template <>
 struct Format<ImuSample> {
   static std::string header() { return header_line(kImuHeader); }
-  static void rows(std::string& s, const ImuSample& m, const std::string&) {
-    append_int(s, m.t);
-    put3(s, m.gyro);
-    put3(s, m.acc);
-    s += '\n';
-  }
+  static void rows(std::string& s, const ImuSample& m, const std::string&) { put_two_vec3(s, m.t, m.gyro, m.acc); }
 };
 
 template <>
 struct Format<TwistSample> {
   static std::string header() { return header_line(kTwistHeader); }
-  static void rows(std::string& s, const TwistSample& w, const std::string&) {
-    append_int(s, w.t);
-    put3(s, w.v);
-    put3(s, w.w);
-    s += '\n';
-  }
+  static void rows(std::string& s, const TwistSample& w, const std::string&) { put_two_vec3(s, w.t, w.v, w.w); }
 };
 
 template <>

@@ -254,19 +254,6 @@ class Fields {
         },
         [effective](const S& s) { return effective(s); });
   }
-  // A section with its own reader and printer (for options that keep a parser of their own);
-  // print writes the section's lines at the indent it is given.
-  Fields& custom(const char* key, const char* comment,
-                 std::function<void(const YAML::Node&, S&, const std::string&, const std::string&)> read,
-                 std::function<void(std::ostream&, const S&, int)> print) {
-    Field f = make(key, "", comment);
-    f.read = std::move(read);
-    f.print = std::move(print);
-    f.nested = [](const S&, const std::string&) { return std::string(); };
-    f.flow = [](const S&) { return std::string("{}"); };
-    fields_.push_back(std::move(f));
-    return *this;
-  }
   // A list of structs under `key`, each element read over element() with `table` (path key[i]).
   template <class E>
   Fields& list(const char* key, std::vector<E> S::*m, const Fields<E>& table, std::function<E()> element, const char* comment) {
