@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -368,7 +369,6 @@ TEST(RadarEgo, StandingRadarIsDetectedAsZeroVelocity) {
   EXPECT_TRUE(r.zero_velocity);
   EXPECT_EQ(r.v_S, Vec3::Zero());
   EXPECT_TRUE(r.cov.allFinite());
-  EXPECT_EQ(r.iterations, 0);  // detected, not solved
   // Slow but moving (5 sigma_d along the boresight): not zero.
   const auto r2 = estimate_radar_velocity(make_scan(pts, Vec3(0.5, 0, 0), sd, {}, rng),
                                           calib(sd), {}, 1);
@@ -535,4 +535,88 @@ TEST(RadarEgo, InflateCovarianceRepairsAnUnderstatedNoise) {
   EXPECT_NEAR(nees_inflated, 3.0, 0.3);
   // The factor itself: its per-scan error is about 5% / sqrt(1000) on the mean.
   EXPECT_NEAR(scale, 2.0, 0.02);
+}
+
+TEST(RadarEgo, SideRadarMovingAlongItsYIsNotStanding) {
+  // A car's side radar: the car moves along the radar's y axis, so static points near the
+  // boresight have d ~ 0, and with the ARS408's 0.25 m/s steps exactly 0. They are most of the
+  // scan; the rest, spread over the field of view, show the motion. v = 0 explains the first
+  // group only: the scan must be solved, not called standing.
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> narrow(-1.5 * kDeg, 1.5 * kDeg), wide(-60 * kDeg, 60 * kDeg), ur(3, 40);
+  const Vec3 v(0.0, 3.0, 0.0);
+  RadarScan s;
+  for (int i = 0; i < 100; ++i) {
+    const double az = i < 60 ? narrow(rng) : wide(rng), r = ur(rng);
+    const Vec3 p(r * std::cos(az), r * std::sin(az), 0.0);
+    s.points.push_back(p);
+    s.doppler.push_back(0.25 * std::round(-p.normalized().dot(v) / 0.25));
+  }
+  const auto r = estimate_radar_velocity(s, calib(0.1, 2), {}, 1);
+  ASSERT_TRUE(r.ok) << r.reason;
+  EXPECT_FALSE(r.zero_velocity);
+  EXPECT_NEAR(r.v_S.y(), 3.0, 0.1);
+  EXPECT_NEAR(r.v_S.x(), 0.0, 0.1);
+}
+
+// A radar that states no Doppler noise (NaN): each scan finds it from its inliers.
+TEST(RadarEgo, UnknownNoiseIsFoundFromTheScan) {
+  ScanSpec spec;
+  spec.n = 200;
+  RadarCalibration unknown = calib(nan());
+  unknown.noise.range = 0.0;
+  {  // exact input: exact velocity (the scale settles at its floor, start / 4)
+    std::mt19937_64 rng(60);
+    const auto pts = make_points(spec, rng);
+    const Vec3 v(4.0, -1.0, 0.5);
+    const auto r = estimate_radar_velocity(make_scan(pts, v, 0.0, {}, rng), unknown, {}, 1);
+    ASSERT_TRUE(r.ok) << r.reason;
+    EXPECT_LT((r.v_S - v).norm(), 1e-9);
+    EXPECT_DOUBLE_EQ(r.doppler_sigma, 0.25 * RadarEgoOptions{}.doppler_sigma_start);
+  }
+  // Noisy input, the truth half and three times the first guess (0.1 m/s). One scan's estimate
+  // of sigma from n = 200 residuals has a relative sd of 1 / sqrt(2 n) = 5%; the mean of M = 200
+  // scans is good to 0.4%, so 2% bounds it (5 sigma) with room for the truncation at the gate.
+  for (const double sd : {0.05, 0.3}) {
+    for (const double outliers : {0.0, 0.4}) {
+      std::mt19937_64 rng(61);
+      const int M = 200;
+      double found = 0, nees = 0, nees_known = 0;
+      for (int m = 0; m < M; ++m) {
+        const auto pts = make_points(spec, rng);
+        const Vec3 v(std::uniform_real_distribution<double>(-10, 10)(rng), 2.0, 0.3);
+        RadarScan s = make_scan(pts, v, sd, {}, rng);
+        if (outliers > 0) add_outliers(s, v, sd, outliers, 3, rng);
+        const auto r = estimate_radar_velocity(s, unknown, {}, static_cast<std::uint64_t>(m));
+        ASSERT_TRUE(r.ok) << r.reason;
+        found += r.doppler_sigma / M;
+        nees += (r.v_S - v).dot(r.cov.inverse() * (r.v_S - v)) / M;
+        const auto k = estimate_radar_velocity(s, calib(sd), {}, static_cast<std::uint64_t>(m));
+        nees_known += (k.v_S - v).dot(k.cov.inverse() * (k.v_S - v)) / M;
+      }
+      std::printf("[ metric ] unknown noise, true %.2f m/s, %.0f%% outliers: found %.4f m/s, NEES %.2f (3 dof; %.2f with the noise known)\n",
+                  sd, 100 * outliers, found, nees, nees_known);
+      if (outliers == 0) {
+        EXPECT_NEAR(found / sd, 1.0, 0.02) << "sd " << sd;
+        const auto [lo, hi] = nees_interval(3, M);
+        EXPECT_GT(nees, lo) << "sd " << sd;
+        EXPECT_LT(nees, hi) << "sd " << sd;
+      } else {
+        // Movers and clutter that fall inside the gate widen the scale found (by 7-11% here),
+        // and the wider gate lets a few more in: the estimate may lose a little against the
+        // same estimator told the truth, not more than a quarter in NEES.
+        EXPECT_GE(found / sd, 1.0) << "sd " << sd;
+        EXPECT_LE(found / sd, 1.15) << "sd " << sd;
+        EXPECT_LE(nees, 1.25 * nees_known) << "sd " << sd;
+      }
+    }
+  }
+  // Bad input: a negative or infinite noise is refused (NaN is the word for unknown).
+  std::mt19937_64 rng(62);
+  const RadarScan s = make_scan(make_points(spec, rng), Vec3(1, 0, 0), 0.1, {}, rng);
+  for (const double bad : {-0.1, 0.0, std::numeric_limits<double>::infinity()}) {
+    const auto r = estimate_radar_velocity(s, calib(bad), {}, 1);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.reason.find("or NaN (unknown"), std::string::npos) << r.reason;
+  }
 }

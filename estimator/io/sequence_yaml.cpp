@@ -81,7 +81,13 @@ const Fields<ImuCalibration>& imu_fields() {
 
 CameraCalibration camera_of(const SequenceInfo& s) { return s.camera.value_or(CameraCalibration{}); }
 ImuCalibration imu_of(const SequenceInfo& s) { return s.imu.value_or(ImuCalibration{}); }
-RadarCalibration no_radar() { return RadarCalibration{}; }
+// A radar as sequence.yaml leaves it: an absent noise.doppler is unknown (NaN), for the
+// estimator to find from the data (DESIGN section 4); absent position noise is negligible (0).
+RadarCalibration no_radar() {
+  RadarCalibration r;
+  r.noise.doppler = nan();
+  return r;
+}
 
 const Fields<SequenceInfo>& sequence_fields() {
   using S = SequenceInfo;
@@ -155,7 +161,7 @@ void write_sequence_info(const fs::path& file, const SequenceInfo& info) {
       n["noise"]["range"] = r.noise.range;
       n["noise"]["azimuth"] = r.noise.azimuth;
       n["noise"]["elevation"] = r.noise.elevation;
-      n["noise"]["doppler"] = r.noise.doppler;
+      if (std::isfinite(r.noise.doppler)) n["noise"]["doppler"] = r.noise.doppler;  // else unknown
       list.push_back(n);
     }
     root["radars"] = list;

@@ -51,7 +51,10 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .value("use_events", &S::use_events, "", "run the event front-end on the events when present")
       .value("run_smoother", &S::run_smoother, "", "fuse into twist.csv (false: front-ends only)")
       .value("radar_plain_lsq", &S::radar_plain_lsq, "", "baseline: plain least squares on every detection")
-      .value("min_doppler_sigma", &S::min_doppler_sigma, "m/s", "floor of a radar's stated Doppler noise", io::ge(0))
+      .value("min_doppler_sigma", &S::min_doppler_sigma, "m/s", "floor of a radar's Doppler noise, stated or found", io::ge(0))
+      .value("noise_memory_scans", &S::noise_memory_scans, "", "unknown noise: last scans pooled into a radar's scale", io::ge(1))
+      .value("radar_only_angular_prior", &S::radar_only_angular_prior, "rad/s",
+             "without a camera: prior sigma of w_B at every knot (0: off)", io::ge(0))
       .value("event_chunk", &S::event_chunk, "", "events read per chunk (bounds memory)", io::ge(1))
       .value("seed", &S::seed, "", "RANSAC seed; scan k uses seed + k")
       .value("progress", &S::progress, "", "progress bar on stderr for long sequences");
@@ -77,12 +80,16 @@ void EstimatorSummary::print(std::ostream& os) const {
      << (last_scan_refusal.empty() ? "" : "; last refusal: " + last_scan_refusal) << ")\n";
   os << "  events: " << events << " -> " << angular_estimates << " angular estimates\n";
   if (imu_samples) os << "  imu: " << imu_samples << " samples (validated, not fused)\n";
+  for (const auto& n : doppler_noise)
+    os << "  radar " << n.radar << ": Doppler noise unstated, found " << std::setprecision(3) << n.doppler
+       << " m/s (median of its last scans; " << n.scans << " scans)\n";
   os << "  twist samples: " << twist_samples << "\n";
   if (smoother.updates) {
     os << "  smoother: " << smoother.updates << " updates, mean " << std::setprecision(3)
        << 1e3 * smoother.update_seconds_total / smoother.updates << " ms, max " << 1e3 * smoother.update_seconds_max
        << " ms; measurements " << smoother.radar_velocities << " radar + " << smoother.angular_velocities
-       << " angular used, " << smoother.rejected_old + smoother.rejected_invalid << " rejected\n";
+       << " angular" << (angular_priors ? " (" + std::to_string(angular_priors) + " of them the radar-only prior on w)" : "")
+       << " used, " << smoother.rejected_old + smoother.rejected_invalid << " rejected\n";
   }
   os << "  time: radar " << std::setprecision(3) << radar_seconds << " s, events " << events_seconds << " s, smoother "
      << smoother_seconds << " s, wall " << wall_seconds << " s";

@@ -1,4 +1,6 @@
 // Pipeline: the estimator as a stream (see pipeline.h for the order and batch contract).
+#include <Eigen/SVD>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -37,13 +39,48 @@ void check_scan(const RadarScan& s, std::size_t radars) {
   }
 }
 
+// Radar only: the components of w_B that the radars' lever arms determine at one instant. Each
+// radar k observes rows of v_Sk = R_k^T v_B - R_k^T [t_k]x w_B (x, y of a 2-D radar, whose
+// mounting height is dropped when it is level, as feed_scan does); w_i is determined when e_i
+// (in the w block) is orthogonal to the null space of the stacked rows.
+std::array<bool, 3> radar_observed_rotation(const std::vector<RadarCalibration>& radars) {
+  Eigen::Matrix<double, Eigen::Dynamic, 6> M(0, 6);
+  for (const auto& r : radars) {
+    const Mat3 R = r.T_B_S.R();
+    Vec3 t = r.T_B_S.t;
+    if (r.dims == 2 && std::abs(R(2, 2)) > std::cos(5.0 * M_PI / 180.0)) t.z() = 0.0;
+    Eigen::Matrix<double, 3, 6> A;
+    A << R.transpose(), -R.transpose() * skew(t);
+    const int rows = r.dims == 2 ? 2 : 3;
+    M.conservativeResize(M.rows() + rows, Eigen::NoChange);
+    M.bottomRows(rows) = A.topRows(rows);
+  }
+  std::array<bool, 3> obs{false, false, false};
+  if (M.rows() == 0) return obs;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(M, Eigen::ComputeFullV);
+  const auto& sv = svd.singularValues();
+  const double tol = 1e-9 * std::max(1.0, sv(0));
+  const Eigen::MatrixXd& V = svd.matrixV();
+  for (int i = 0; i < 3; ++i) {
+    double in_null = 0.0;
+    for (int c = 0; c < 6; ++c)
+      if (c >= sv.size() || sv(c) <= tol) in_null += V(3 + i, c) * V(3 + i, c);
+    obs[static_cast<std::size_t>(i)] = in_null < 1e-12;
+  }
+  return obs;
+}
+
 }  // namespace
 
 Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::vector<RadarCalibration>& radars,
                    const EstimatorOptions& options)
     : options_(options), radars_(radars), camera_(camera) {
   if (options_.event_chunk == 0) throw InputError("pipeline options", "event_chunk", "must be positive");
-  for (auto& r : radars_) r.noise.doppler = std::max(r.noise.doppler, options_.min_doppler_sigma);
+  for (auto& r : radars_) {
+    noise_unknown_.push_back(std::isnan(r.noise.doppler));
+    if (!noise_unknown_.back()) r.noise.doppler = std::max(r.noise.doppler, options_.min_doppler_sigma);
+  }
+  noise_.assign(radars_.size(), DopplerNoiseTracker(options_.noise_memory_scans));
   if (options_.use_events && camera_) efe_.emplace(*camera_, options_.events);
   if (options_.run_smoother) {
     smoother_.emplace(options_.smoother);
@@ -52,6 +89,7 @@ Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::ve
       smoother_->set_radar_time_offset(static_cast<int>(r), radars_[r].time_offset_ns);
   }
   tight_ = smoother_ && options_.smoother.tightly_coupled;
+  if (smoother_ && !efe_) w_observed_ = radar_observed_rotation(radars_);
   cam_offset_ = camera_ ? camera_->time_offset_ns : 0;
   efe_period_ = s_to_ns(1.0 / std::max(options_.events.output_rate_hz, 1.0));
   last_scan_t_.assign(radars_.size(), std::numeric_limits<TimeNs>::min());
@@ -127,7 +165,7 @@ void Pipeline::drain_smoother(bool final_flush) {
     smoother_->update();
   }
   for (const auto& s : smoother_->take_output()) {
-    twist_.push_back(s.sample());
+    twist_.push_back(mask_prior(s.sample()));
     ++sum_.twist_samples;
   }
   sum_.smoother_seconds += seconds_since(t0);
@@ -146,13 +184,25 @@ void Pipeline::feed_scan(const RadarScan& scan) {
   last = scan.t;
   // The events before the scan (body clock) end their batch first.
   end_event_batch();
-  const RadarCalibration& rc = radars_[static_cast<std::size_t>(scan.radar)];
+  const std::size_t k = static_cast<std::size_t>(scan.radar);
+  RadarCalibration rc = radars_[k];
   const TimeNs scan_t = scan.t + rc.time_offset_ns;
   const auto t0 = Clock::now();
+  // A radar of unknown noise: its scans are gated with the scale its earlier scans showed (the
+  // first one finds its own), and weighted with the scale that includes this scan.
+  DopplerNoiseTracker& noise = noise_[k];
+  if (noise_unknown_[k] && noise.has_estimate()) rc.noise.doppler = noise.sigma();
   // Scan k (in feed order) draws its RANSAC samples from seed + k.
-  const RadarEgoResult r = options_.radar_plain_lsq
-                               ? estimate_radar_velocity_lsq(scan, rc, options_.radar)
-                               : estimate_radar_velocity(scan, rc, options_.radar, options_.seed + sum_.scans);
+  RadarEgoResult r = options_.radar_plain_lsq
+                         ? estimate_radar_velocity_lsq(scan, rc, options_.radar)
+                         : estimate_radar_velocity(scan, rc, options_.radar, options_.seed + sum_.scans);
+  if (r.ok && noise_unknown_[k]) {
+    noise.add(r.doppler_sigma * r.residual_scale, r.num_inliers);
+    rc.noise.doppler = std::max(noise.sigma(), options_.min_doppler_sigma);
+    // Without position noise every s_i is the Doppler noise, so the covariance scales with it.
+    r.cov *= (rc.noise.doppler / r.doppler_sigma) * (rc.noise.doppler / r.doppler_sigma);
+    r.doppler_sigma = rc.noise.doppler;
+  }
   sum_.radar_seconds += seconds_since(t0);
   ++sum_.scans;
   if (r.ok) {
@@ -160,6 +210,14 @@ void Pipeline::feed_scan(const RadarScan& scan) {
     const VectorEstimate vb = radar_to_body(scan_t, r.v_S, r.cov, rc.T_B_S, w_latest_);
     front_lin_.push_back(vb);
     if (efe_ && vb.value.allFinite()) efe_->set_linear_velocity(scan_t, vb.value);
+    if (smoother_ && !efe_) {
+      add_angular_prior(scan_t);
+      // Radar only, a 2-D radar level in B: its mounting height is the one lever arm through
+      // which roll and pitch rates move it in its plane, far too short against the extrinsics'
+      // errors to measure them (on nuScenes it turned 0.1 m/s of mount error into 0.5 rad/s of
+      // roll). Drop it: w_x, w_y stay unobserved (NaN), at an error of |w_xy| t_z in v_B.
+      if (rc.dims == 2 && std::abs(rc.T_B_S.R()(2, 2)) > std::cos(5.0 * M_PI / 180.0)) rc.T_B_S.t.z() = 0.0;
+    }
     if (tight_) {
       const DopplerScanMeasurement dm = doppler_measurement(scan, r, rc);
       if (!dm.points.empty()) smoother_->add(dm);
@@ -170,6 +228,28 @@ void Pipeline::feed_scan(const RadarScan& scan) {
     sum_.last_scan_refusal = r.reason;
   }
   drain_smoother(false);
+}
+
+// Radar only, nothing measures w_B but the radars' lever arms: one radar cannot separate v_B
+// from w_B at all. A zero-mean prior w ~ N(0, sigma^2) at every knot time keeps v_B finite with
+// a covariance that carries the lever arm's share of the unknown rotation; where several radars
+// do measure w_B it is the weaker by far. On the components the radars can move: w_z for 2-D
+// radars (level in B), all three once one radar is 3-D.
+void Pipeline::add_angular_prior(TimeNs t) {
+  const double sd = options_.radar_only_angular_prior;
+  if (!(sd > 0.0)) return;
+  const TimeNs dt = options_.smoother.knot_spacing_ns;
+  const TimeNs first = (t / dt) * dt;
+  if (next_prior_t_ < first - options_.smoother.window_knots * dt) next_prior_t_ = first;  // start, or after a gap
+  bool any3d = false;
+  for (const auto& r : radars_) any3d = any3d || r.dims == 3;
+  for (; next_prior_t_ <= t; next_prior_t_ += dt) {
+    AngularVelocityMeasurement m;
+    m.t = next_prior_t_;
+    m.w_C = any3d ? Vec3::Zero() : Vec3(nan(), nan(), 0.0);
+    m.cov = Mat3::Identity() * sd * sd;
+    if (smoother_->add(m)) ++sum_.angular_priors;
+  }
 }
 
 void Pipeline::feed_imu(const ImuSample* s, std::size_t n) {
@@ -212,7 +292,13 @@ std::vector<TwistSample> Pipeline::take_twist() { return take(twist_); }
 
 TwistSample Pipeline::twist_at(TimeNs t) const {
   if (!smoother_) throw std::logic_error("Pipeline::twist_at: no smoother runs (run_smoother is false)");
-  return smoother_->twist_at(t);
+  return mask_prior(smoother_->twist_at(t));
+}
+
+TwistSample Pipeline::mask_prior(TwistSample s) const {
+  for (int i = 0; i < 3; ++i)
+    if (!w_observed_[static_cast<std::size_t>(i)]) s.w[i] = nan();
+  return s;
 }
 
 TimeNs Pipeline::query_begin_ns() const {
@@ -227,6 +313,9 @@ TimeNs Pipeline::query_end_ns() const {
 
 EstimatorSummary Pipeline::summary() const {
   EstimatorSummary s = sum_;
+  s.doppler_noise.clear();
+  for (std::size_t k = 0; k < radars_.size(); ++k)
+    if (noise_unknown_[k]) s.doppler_noise.push_back({radars_[k].name, noise_[k].sigma(), noise_[k].scans()});
   if (smoother_) s.smoother = smoother_->stats();
   return s;
 }

@@ -173,14 +173,22 @@ RadarEgoResult refine(Prepared& P, const Vec3& v_consensus, const RadarEgoOption
 
 }  // namespace
 
-RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibration& radar,
-                                       const RadarEgoOptions& opt, std::uint64_t seed) {
+namespace {
+
+RadarEgoResult solve_scan(const RadarScan& scan, const RadarCalibration& radar, const RadarEgoOptions& opt,
+                          std::uint64_t seed) {
   Prepared P;
   if (std::string bad = prepare(scan, radar, opt, P); !bad.empty()) return refuse(bad);
   const double k2 = opt.inlier_sigma * opt.inlier_sigma;
-  RadarEgoResult res;
-  if (opt.zero_velocity_test && zero_velocity(P, opt, k2, res)) return res;
+  RadarEgoResult res, zero;
+  // Most detections near d = 0 make v = 0 a candidate, not the answer: a radar moving along its
+  // own y axis (a side radar of a car) sees its boresight points at d ~ 0 too. v = 0 stands when
+  // no hypothesis gathers more inliers, or when the refit on the consensus is indistinguishable
+  // from it.
+  const bool standing = opt.zero_velocity_test && zero_velocity(P, opt, k2, zero);
   const Consensus best = ransac(P, opt, k2, seed);
+  zero.iterations = best.iterations;
+  if (standing && best.inliers <= zero.num_inliers) return zero;
   const int iter = best.iterations;
   res.iterations = iter;
   if (iter > 0 && best.degenerate == iter)
@@ -189,7 +197,57 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
                       "along too few bearings)",
                   iter);
   if (std::string bad = count_refusal(best.inliers, P.n, opt); !bad.empty()) return refuse(bad, iter);
-  return refine(P, best.v, opt, k2, res);
+  res = refine(P, best.v, opt, k2, res);
+  if (standing && res.ok) {
+    const int m = P.m;
+    const Eigen::VectorXd v = res.v_S.head(m);
+    if (v.dot(res.cov.topLeftCorner(m, m).inverse() * v) <= chi2_quantile(m, opt.zero_velocity_chi2)) return zero;
+  }
+  return res;
+}
+
+}  // namespace
+
+RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibration& radar,
+                                       const RadarEgoOptions& opt, std::uint64_t seed) {
+  RadarEgoResult res = solve_scan(scan, radar, opt, seed);
+  if (!std::isnan(radar.noise.doppler)) return res;
+  // Unknown noise: re-solve with the scale the inliers show. The gate moves with it, so this is
+  // a fixed-point iteration; from a guess too small it grows (the truncated residuals still
+  // spread wider than the gate's sigma), from one too large it falls in one step.
+  RadarCalibration found = radar;
+  for (int round = 0; round < opt.noise_rounds && res.ok; ++round) {
+    if (!(res.residual_scale > 0.0) || std::abs(res.residual_scale - 1.0) < 0.05) break;
+    // Within a factor of 4 of the guess: at low speed the ARS408's quantised velocities fit a
+    // hypothesis exactly for most detections of a scan, and the scale would collapse to 0.
+    found.noise.doppler = std::clamp(res.doppler_sigma * res.residual_scale, 0.25 * opt.doppler_sigma_start,
+                                     4.0 * opt.doppler_sigma_start);
+    RadarEgoResult next = solve_scan(scan, found, opt, seed);
+    if (!next.ok) break;  // keep the last solve that worked
+    res = std::move(next);
+  }
+  return res;
+}
+
+void DopplerNoiseTracker::add(double scan_sigma, int inliers) {
+  if (!(scan_sigma > 0.0) || !std::isfinite(scan_sigma) || inliers <= 0) return;
+  ++scans_;
+  hist_.emplace_back(scan_sigma, inliers);
+  if (static_cast<int>(hist_.size()) > memory_) hist_.erase(hist_.begin());
+}
+
+double DopplerNoiseTracker::sigma() const {
+  if (hist_.empty()) return nan();
+  std::vector<std::pair<double, int>> h = hist_;
+  std::sort(h.begin(), h.end());
+  long total = 0;
+  for (const auto& e : h) total += e.second;
+  long acc = 0;
+  for (const auto& e : h) {
+    acc += e.second;
+    if (2 * acc >= total) return e.first;
+  }
+  return h.back().first;
 }
 
 RadarEgoResult estimate_radar_velocity_lsq(const RadarScan& scan, const RadarCalibration& radar,
@@ -245,6 +303,8 @@ const io::Fields<RadarEgoOptions>& RadarEgoOptions::fields() {
       .value("loss_scale", &S::loss_scale, "", "loss knee in units of s_i", gt(0))
       .value("planar_when_flat", &S::planar_when_flat, "", "all z == 0: solve as a 2-D radar")
       .value("inflate_covariance", &S::inflate_covariance, "", "scale s_i^2 by chi2 / dof when above 1")
+      .value("doppler_sigma_start", &S::doppler_sigma_start, "m/s", "first guess of an unknown Doppler noise", gt(0))
+      .value("noise_rounds", &S::noise_rounds, "", "most re-solves with the found scale (unknown noise)", ge(0))
       .rule("max_iterations", [](const S& o) { return o.max_iterations >= o.min_iterations; },
             "must be >= min_iterations");
   return f;

@@ -259,6 +259,13 @@ void finish(const Prepared& P, const Fit& fit, const RadarEgoOptions& opt, Radar
   res.inlier.resize(static_cast<std::size_t>(P.n));
   for (int i = 0; i < P.n; ++i) res.inlier[static_cast<std::size_t>(i)] = mask[i] > 0.5 ? 1 : 0;
   res.vz_observable = !P.planar;
+  res.doppler_sigma = std::sqrt(P.sd2);
+  // sqrt(chi2 / dof): the RMS of the normalised inlier residuals. Not a median: the ARS408
+  // quantises its velocities, so that at low speed most residuals of a scan can be exactly 0
+  // and a median scale (and the gate that follows it) collapses to 0. The refit's gate at
+  // 4 s_i truncates a Gaussian's variance by 0.1%, negligible here.
+  const int dof = fit_dof(P, fit);
+  res.residual_scale = dof > 0 ? std::sqrt(fit.chi2 / dof) : nan();
   if (P.planar) {
     res.v_S.z() = nan();
     res.cov.row(2).setConstant(nan());
@@ -287,9 +294,9 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
   if (radar.dims != 2 && radar.dims != 3)
     return "radar '" + radar.name + "' has dims " + std::to_string(radar.dims) + " (2 or 3)";
   const RadarNoise& nz = radar.noise;
-  if (!(std::isfinite(nz.doppler) && nz.doppler > 0.0))
+  if (!(std::isnan(nz.doppler) || (std::isfinite(nz.doppler) && nz.doppler > 0.0)))
     return "radar '" + radar.name + "' noise.doppler must be > 0 (the inlier gate and the "
-           "covariance are in units of it), got " + std::to_string(nz.doppler);
+           "covariance are in units of it) or NaN (unknown: estimated), got " + std::to_string(nz.doppler);
   if (!(std::isfinite(nz.azimuth) && nz.azimuth >= 0.0 && std::isfinite(nz.elevation) &&
         nz.elevation >= 0.0 && std::isfinite(nz.range) && nz.range >= 0.0))
     return "radar '" + radar.name + "' noise.range / azimuth / elevation must be finite and >= 0";
@@ -311,7 +318,9 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
   P.planar = radar.dims == 2 || (opt.planar_when_flat && flat);
   P.m = P.planar ? 2 : 3;
   P.n = static_cast<int>(n);
-  P.sd2 = nz.doppler * nz.doppler;
+  // Unknown noise (NaN) starts from the options' guess; estimate_radar_velocity then finds it.
+  const double sd = std::isnan(nz.doppler) ? opt.doppler_sigma_start : nz.doppler;
+  P.sd2 = sd * sd;
   P.buf.resize(static_cast<Eigen::Index>(kCols) * P.n);
   auto hx = P.col(kHx), hy = P.col(kHy), hz = P.col(kHz), dd = P.col(kD), ax = P.col(kAx),
        ay = P.col(kAy), ex = P.col(kEx), ey = P.col(kEy), ez = P.col(kEz);

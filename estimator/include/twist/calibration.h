@@ -31,7 +31,7 @@ struct RadarNoise {
   double range = 0.0;      // m
   double azimuth = 0.0;    // rad
   double elevation = 0.0;  // rad
-  double doppler = 0.0;    // m/s
+  double doppler = 0.0;    // m/s; NaN: unknown, estimated from the data (sequence.yaml without it)
 };
 
 struct RadarCalibration {

@@ -10,9 +10,11 @@
 // smoother gets the sensor stamps and the offsets, so that it can estimate them.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,8 +39,11 @@ struct EstimatorOptions {
   bool use_events = true;           // run the event front-end on the events when present
   bool run_smoother = true;         // fuse into twist.csv (false: front-ends only)
   bool radar_plain_lsq = false;     // baseline: plain least squares on every detection (no RANSAC)
-  double min_doppler_sigma = 0.01;  // m/s; floor of a radar's stated Doppler noise (a noise-free
-                                    // simulation states 0, but gates and weights need a scale)
+  double min_doppler_sigma = 0.01;  // m/s; floor of a radar's Doppler noise, stated or found (a
+                                    // noise-free simulation states 0, but gates and weights need a scale)
+  int noise_memory_scans = 30;      // a radar of unknown noise: its last scans pooled into the scale
+  double radar_only_angular_prior = 0.5;  // rad/s; without a camera, w_B ~ N(0, this^2) at every knot
+                                    // (one radar cannot tell v_B from w_B through its lever arm); 0: off
   std::size_t event_chunk = 1 << 18;  // events read per chunk (bounds memory)
   std::uint64_t seed = 1;           // RANSAC seed; scan k uses seed + k
   bool progress = true;             // progress bar on stderr for long sequences
@@ -64,7 +69,14 @@ struct EstimatorSummary {
   std::size_t scans = 0, scans_ok = 0;          // radar front-end
   std::string last_scan_refusal;
   std::size_t events = 0, angular_estimates = 0;  // event front-end
+  std::size_t angular_priors = 0;               // radar only: prior w samples given to the smoother
   std::size_t imu_samples = 0;                  // validated and counted, not fused (yet)
+  struct FoundNoise {
+    std::string radar;
+    double doppler = 0;  // m/s, the tracked scale at the end
+    int scans = 0;       // it rests on
+  };
+  std::vector<FoundNoise> doppler_noise;        // radars whose sequence.yaml states no Doppler noise
   std::size_t twist_samples = 0;
   SmootherStats smoother;
   double wall_seconds = 0;
@@ -138,6 +150,8 @@ class Pipeline {
   void collect_angular();
   void drain_smoother(bool final_flush);
   void check_feed(const char* what) const;
+  void add_angular_prior(TimeNs t);
+  TwistSample mask_prior(TwistSample s) const;  // NaN on the w components only the prior holds
 
   EstimatorOptions options_;
   std::vector<RadarCalibration> radars_;  // Doppler noise floored at min_doppler_sigma
@@ -157,6 +171,10 @@ class Pipeline {
 
   Vec3 w_latest_ = Vec3::Zero();  // lever-arm term of a radar: the latest angular estimate
   std::vector<TimeNs> last_scan_t_;  // per radar, for the time order
+  std::vector<bool> noise_unknown_;  // per radar: sequence.yaml states no Doppler noise
+  std::vector<DopplerNoiseTracker> noise_;  // per radar: its Doppler noise found so far
+  TimeNs next_prior_t_ = std::numeric_limits<TimeNs>::min();  // radar only: the next knot's w prior
+  std::array<bool, 3> w_observed_{true, true, true};  // radar only: what the lever arms determine
   std::optional<TimeNs> last_imu_t_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
   std::vector<TwistSample> twist_;

@@ -50,6 +50,11 @@ struct RadarEgoOptions {
   bool planar_when_flat = true;       // a 3-D radar whose detections all have z == 0 is solved as 2-D
   bool inflate_covariance = false;    // noise larger than calibrated (chi2 / dof > 1): scale all
                                       // s_i^2 by it, regate and refit until consistent
+  // A radar whose Doppler noise is unknown (noise.doppler NaN) is solved from this guess, then
+  // again with the scale its inliers show (residual_scale), until that settles.
+  double doppler_sigma_start = 0.1;   // m/s; a Doppler step of automotive radars (ARS408: 0.1);
+                                      // what a scan finds stays within 4x of it either way
+  int noise_rounds = 4;               // most re-solves with the found scale (unknown noise)
 
   static const io::Fields<RadarEgoOptions>& fields();  // YAML keys, units, comments, checks
   // Reads the keys present over the defaults; InputError "file:line: radar.key: problem".
@@ -73,6 +78,28 @@ struct RadarEgoResult {
   double condition = nan();     // condition number of the information matrix on the inliers
   double chi2 = nan();          // sum of squared normalised residuals of the inliers
   double noise_scale = 1.0;     // factor on every s_i found by inflate_covariance (else 1)
+  double doppler_sigma = nan(); // m/s: the Doppler noise of the final fit (found, when unknown)
+  double residual_scale = nan();// sqrt(chi2 / (inliers - unknowns)), the RMS of the normalised
+                                // inlier residuals: ~1 when the noise is as assumed; doppler_sigma * residual_scale is this scan's own
+                                // estimate of the Doppler noise (exact without position noise)
+};
+
+// The Doppler noise of a radar that states none, tracked over its scans: the inlier-weighted
+// median of the last scans' own estimates (doppler_sigma * residual_scale). A median, so that a
+// scan with a wrong consensus moves it little.
+class DopplerNoiseTracker {
+ public:
+  explicit DopplerNoiseTracker(int memory_scans = 30) : memory_(memory_scans) {}
+  // An accepted scan's estimate and how many inliers it rests on.
+  void add(double scan_sigma, int inliers);
+  bool has_estimate() const { return !hist_.empty(); }
+  double sigma() const;  // NaN before the first scan
+  int scans() const { return scans_; }
+
+ private:
+  int memory_;
+  int scans_ = 0;
+  std::vector<std::pair<double, int>> hist_;  // (sigma, inliers), oldest first
 };
 
 // One detection's residual standard deviation s_i for velocity v (DESIGN 2.1), with Sigma_p
@@ -84,7 +111,10 @@ double radar_residual_sigma(const Vec3& p, const Vec3& v, const RadarNoise& nois
 //   Sigma_p = G diag(s_r^2, s_az^2, s_el^2) G^T, G = d(x, y, z) / d(r, az, el).
 Mat3 radar_point_covariance(const Vec3& p, const RadarNoise& noise);
 
-// RANSAC + weighted refit. Deterministic for a seed. Never throws on bad data: refuses with a
+// RANSAC + weighted refit. Deterministic for a seed. A radar.noise.doppler of NaN means
+// unknown: the scan is solved with opt.doppler_sigma_start, then again with its own residual
+// scale (at most opt.noise_rounds times, until it moves by less than 5%); doppler_sigma says what
+// it found. Never throws on bad data: refuses with a
 // reason (empty scan, size mismatch, NaN / inf, a point at range ~0, a non-positive Doppler
 // noise, too few inliers, ill-conditioned geometry, invalid options). A 2-D radar
 // (radar.dims == 2, or every z == 0 with planar_when_flat) is solved in its x-y plane: z of
