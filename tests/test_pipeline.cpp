@@ -119,7 +119,7 @@ void feed_in_chunks(Pipeline& p, const fs::path& seq, std::size_t chunk, const f
   auto take = [&] {
     for (auto& e : p.take_linear()) lin.push_back(e);
     for (auto& e : p.take_angular()) ang.push_back(e);
-    for (auto& s : p.take_twist()) tw.push_back(s);
+    for (auto& s : p.take_twist()) tw.push_back(s.sample());
   };
   std::size_t next = 0;
   for (std::size_t i = 0; i < ev.size();) {

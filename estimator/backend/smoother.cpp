@@ -155,7 +155,10 @@ struct FixedLagSmoother::Impl {
     if (!solver->solve({final_solve, has_estimate}, &factor)) return;
     after_solve();
     while (knots.active() > opt.window_knots) {
-      emit_before((knots.first_active + 1) * knots.dt);
+      // Its samples leave with the knot, even past the data (a gap longer than the window,
+      // where the bounded-memory update marginalises before the next measurement is in): the
+      // solve covers them, and later only their value without covariance would be left.
+      emit_before((knots.first_active + 1) * knots.dt, true);
       solver->marginalise_front();
       ++knots.first_active;
       ++stats.marginalised_knots;
@@ -185,10 +188,10 @@ struct FixedLagSmoother::Impl {
   }
 
   // -------------------------------------------------------------- outputs
-  // Output samples before `end` that the last solve covers.
-  void emit_before(TimeNs end) {
+  // Output samples before `end` that the last solve covers (all before `end` when leaving).
+  void emit_before(TimeNs end, bool leaving = false) {
     if (out_period == 0 || !has_estimate) return;
-    while (next_out < end && next_out <= solved_until) {
+    while (next_out < end && (leaving || next_out <= solved_until)) {
       if (next_out >= knots.first_stored * knots.dt) out.push_back(estimate(next_out, opt.output_covariance));
       next_out += out_period;
     }

@@ -53,6 +53,8 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .value("radar_plain_lsq", &S::radar_plain_lsq, "", "baseline: plain least squares on every detection")
       .value("min_doppler_sigma", &S::min_doppler_sigma, "m/s", "floor of a radar's Doppler noise, stated or found", io::ge(0))
       .value("noise_memory_scans", &S::noise_memory_scans, "", "unknown noise: last scans pooled into a radar's scale", io::ge(1))
+      .value("radar_velocity_error", &S::radar_velocity_error, "",
+             "radar velocity error relative to speed, added to the covariance", io::ge(0))
       .value("radar_only_angular_prior", &S::radar_only_angular_prior, "rad/s",
              "without a camera: prior sigma of w_B at every knot (0: off)", io::ge(0))
       .value("event_chunk", &S::event_chunk, "", "events read per chunk (bounds memory)", io::ge(1))
@@ -62,8 +64,16 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .section("pipeline", pipeline, "what runs")
       .section("radar", &S::radar, RadarEgoOptions::fields(), "radar front-end (per scan)")
       .section("events", &S::events, EventFrontEndOptions::fields(), "event front-end")
-      .section("smoother", &S::smoother, SmootherOptions::fields(), "continuous-time fixed-lag smoother");
+      .section("smoother", &S::smoother, SmootherOptions::fields(), "continuous-time fixed-lag smoother")
+      .preset("preset", {{"agile", &S::agile}, {"vehicle", &S::vehicle}});
   return f;
+}
+
+EstimatorOptions EstimatorOptions::vehicle() {
+  EstimatorOptions o;
+  o.smoother.jerk_noise_angular = 10.0;
+  o.radar_velocity_error = 0.02;
+  return o;
 }
 
 EstimatorOptions EstimatorOptions::from_yaml_file(const fs::path& file) {
@@ -151,7 +161,8 @@ struct EstimateFiles {
   void take(Pipeline& pipe) {
     for (const auto& e : pipe.take_linear()) linear->write(e), ++linear_rows;
     for (const auto& e : pipe.take_angular()) angular->write(e);
-    for (const auto& w : pipe.take_twist()) {
+    for (const auto& e : pipe.take_twist()) {
+      const TwistSample w = e.sample();
       twist->write(w);
       trajectory->write(integrator.add(w));
       ++twist_rows;

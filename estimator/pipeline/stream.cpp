@@ -165,7 +165,7 @@ void Pipeline::drain_smoother(bool final_flush) {
     smoother_->update();
   }
   for (const auto& s : smoother_->take_output()) {
-    twist_.push_back(mask_prior(s.sample()));
+    twist_.push_back(mask_prior(s));
     ++sum_.twist_samples;
   }
   sum_.smoother_seconds += seconds_since(t0);
@@ -207,7 +207,8 @@ void Pipeline::feed_scan(const RadarScan& scan) {
   ++sum_.scans;
   if (r.ok) {
     ++sum_.scans_ok;
-    const VectorEstimate vb = radar_to_body(scan_t, r.v_S, r.cov, rc.T_B_S, w_latest_);
+    VectorEstimate vb = radar_to_body(scan_t, r.v_S, r.cov, rc.T_B_S, w_latest_);
+    add_velocity_error(vb.value, vb.cov);
     front_lin_.push_back(vb);
     if (efe_ && vb.value.allFinite()) efe_->set_linear_velocity(scan_t, vb.value);
     if (smoother_ && !efe_) {
@@ -236,9 +237,11 @@ void Pipeline::feed_scan(const RadarScan& scan) {
 // do measure w_B it is the weaker by far. On the components the radars can move: w_z for 2-D
 // radars (level in B), all three once one radar is 3-D.
 void Pipeline::add_angular_prior(TimeNs t) {
-  const double sd = options_.radar_only_angular_prior;
-  if (!(sd > 0.0)) return;
+  if (!(options_.radar_only_angular_prior > 0.0)) return;
   const TimeNs dt = options_.smoother.knot_spacing_ns;
+  // One prior per knot, each sqrt(1 s / dt) wider: the spline is smooth over many knots, so
+  // together they hold w_B to the stated sigma over a second of data, not to sigma / sqrt(knots).
+  const double sd = options_.radar_only_angular_prior * std::sqrt(1e9 / static_cast<double>(dt));
   const TimeNs first = (t / dt) * dt;
   if (next_prior_t_ < first - options_.smoother.window_knots * dt) next_prior_t_ = first;  // start, or after a gap
   bool any3d = false;
@@ -288,17 +291,41 @@ static std::vector<T> take(std::vector<T>& v) {
 
 std::vector<VectorEstimate> Pipeline::take_linear() { return take(front_lin_); }
 std::vector<VectorEstimate> Pipeline::take_angular() { return take(front_ang_); }
-std::vector<TwistSample> Pipeline::take_twist() { return take(twist_); }
+std::vector<TwistEstimate> Pipeline::take_twist() { return take(twist_); }
 
 TwistSample Pipeline::twist_at(TimeNs t) const {
   if (!smoother_) throw std::logic_error("Pipeline::twist_at: no smoother runs (run_smoother is false)");
-  return mask_prior(smoother_->twist_at(t));
-}
-
-TwistSample Pipeline::mask_prior(TwistSample s) const {
+  TwistSample s = smoother_->twist_at(t);
   for (int i = 0; i < 3; ++i)
     if (!w_observed_[static_cast<std::size_t>(i)]) s.w[i] = nan();
   return s;
+}
+
+// Errors of a radar's velocity that scale with speed (its Doppler scale, its mount's yaw) persist
+// from scan to scan: the smoother cannot average them away as it does the scans' noise, so they
+// are not in its weights but are added to what it outputs, cov += (e |v|)^2 on each finite
+// component of v (conservative with several radars, whose errors partly cancel).
+void Pipeline::add_velocity_error(const Vec3& v, Mat3& cov) const {
+  const double e = options_.radar_velocity_error;
+  if (!(e > 0.0) || radars_.empty()) return;
+  double speed2 = 0.0;
+  for (int i = 0; i < 3; ++i)
+    if (std::isfinite(v[i])) speed2 += v[i] * v[i];
+  for (int i = 0; i < 3; ++i)
+    if (std::isfinite(v[i])) cov(i, i) += e * e * speed2;
+}
+
+TwistEstimate Pipeline::mask_prior(TwistEstimate e) const {
+  Mat3 cv = e.cov.topLeftCorner<3, 3>();
+  add_velocity_error(e.v, cv);
+  e.cov.topLeftCorner<3, 3>() = cv;
+  for (int i = 0; i < 3; ++i) {
+    if (w_observed_[static_cast<std::size_t>(i)]) continue;
+    e.w[i] = nan();
+    e.cov.row(3 + i).setConstant(nan());
+    e.cov.col(3 + i).setConstant(nan());
+  }
+  return e;
 }
 
 TimeNs Pipeline::query_begin_ns() const {

@@ -42,8 +42,13 @@ struct EstimatorOptions {
   double min_doppler_sigma = 0.01;  // m/s; floor of a radar's Doppler noise, stated or found (a
                                     // noise-free simulation states 0, but gates and weights need a scale)
   int noise_memory_scans = 30;      // a radar of unknown noise: its last scans pooled into the scale
-  double radar_only_angular_prior = 0.5;  // rad/s; without a camera, w_B ~ N(0, this^2) at every knot
-                                    // (one radar cannot tell v_B from w_B through its lever arm); 0: off
+  double radar_velocity_error = 0.0;  // 1-sigma error of a radar's velocity relative to its speed
+                                    // that persists over scans (Doppler scale, mount yaw): added to
+                                    // the covariances of front_linear and of the twist's v; 0 for
+                                    // simulated radars, whose model is exact
+  double radar_only_angular_prior = 0.5;  // rad/s; without a camera, w_B ~ N(0, this^2) over each
+                                    // second (one radar cannot tell v_B from w_B through its lever
+                                    // arm); 0: off
   std::size_t event_chunk = 1 << 18;  // events read per chunk (bounds memory)
   std::uint64_t seed = 1;           // RANSAC seed; scan k uses seed + k
   bool progress = true;             // progress bar on stderr for long sequences
@@ -62,6 +67,16 @@ struct EstimatorOptions {
   static const io::Fields<EstimatorOptions>& fields();  // sections pipeline, radar, events, smoother
   // The defaults with the YAML file read over them; InputError "file:line: key.path: problem".
   static EstimatorOptions from_yaml_file(const std::filesystem::path& file);
+  // Presets (`preset: NAME` at the top of a config; the other keys override it).
+  //   agile:   the defaults, for drones and hand-held rigs (angular jerk 1000 rad/s^3/sqrt(Hz)).
+  //   vehicle: a road vehicle with automotive radars. Its yaw rate follows the steering, so the
+  //            angular jerk noise is 10 rad/s^3/sqrt(Hz) (on nuScenes scene-0061, 5 radars: yaw
+  //            rate median error 0.040 rad/s at 1000, 0.010 at 10; v_B unchanged); and its radars
+  //            carry speed-proportional errors of 2% (radar_velocity_error): without the gt, the
+  //            five ARS408s of that scene disagree with their joint twist by 0.5-2.3% of speed
+  //            per axis (robust rms; mount yaw and Doppler scale).
+  static EstimatorOptions agile() { return {}; }
+  static EstimatorOptions vehicle();
   void print(std::ostream& os) const;  // the full configuration with comments, read back the same
 };
 
@@ -127,10 +142,13 @@ class Pipeline {
 
   // What was produced since the last call, oldest first: the rows of front_linear.csv (v_B of
   // each solved scan), front_angular.csv (w_B of each event front-end solve) and twist.csv (the
-  // smoother's fixed-lag samples at its output rate).
+  // smoother's fixed-lag samples at its output rate, with their 6x6 covariance of (v_B, w_B)).
+  // Radar only: v_B rests on the prior radar_only_angular_prior where the radars' lever arms do
+  // not determine w_B; the w_B components they do not determine are NaN, as are their rows and
+  // columns of the covariance (the prior is not an observation of w_B).
   std::vector<VectorEstimate> take_linear();
   std::vector<VectorEstimate> take_angular();
-  std::vector<TwistSample> take_twist();
+  std::vector<TwistEstimate> take_twist();
 
   // The smoother's twist at t in [query_begin_ns(), query_end_ns()] (up to the newest data);
   // throws std::out_of_range outside, std::logic_error without a smoother.
@@ -151,7 +169,10 @@ class Pipeline {
   void drain_smoother(bool final_flush);
   void check_feed(const char* what) const;
   void add_angular_prior(TimeNs t);
-  TwistSample mask_prior(TwistSample s) const;  // NaN on the w components only the prior holds
+  // The smoother's output as the pipeline gives it: NaN on the w components only the prior
+  // holds, the radars' speed-proportional error added to the covariance of v.
+  TwistEstimate mask_prior(TwistEstimate e) const;
+  void add_velocity_error(const Vec3& v, Mat3& cov) const;
 
   EstimatorOptions options_;
   std::vector<RadarCalibration> radars_;  // Doppler noise floored at min_doppler_sigma
@@ -177,7 +198,7 @@ class Pipeline {
   std::array<bool, 3> w_observed_{true, true, true};  // radar only: what the lever arms determine
   std::optional<TimeNs> last_imu_t_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
-  std::vector<TwistSample> twist_;
+  std::vector<TwistEstimate> twist_;
   EstimatorSummary sum_;
 };
 

@@ -1,0 +1,175 @@
+// LIBS: twist_pipeline twist_io
+// LABELS: unit
+// The whole estimator on real radars: nuScenes scene-0061, five Continental ARS408s whose
+// Doppler noise no data sheet states (shared/data/nuscenes-scene0061-5radars, README there),
+// read by io::read_nuscenes and fed to the Pipeline, against the vehicle's gt. Skipped when the
+// folder is absent. Bounds are the issue's targets.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "test_util.h"
+#include "twist/est/pipeline.h"
+#include "twist/io/nuscenes.h"
+
+using namespace twist;
+using namespace twist::est;
+
+namespace {
+
+bool gt_at(const std::vector<GroundTruthSample>& gt, TimeNs t, Vec3& v, Vec3& w) {
+  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const GroundTruthSample& g, TimeNs tt) { return g.t < tt; });
+  if (it == gt.begin() || it == gt.end()) return false;
+  const auto& a = *(it - 1);
+  const auto& b = *it;
+  const double f = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
+  v = a.v_B * (1 - f) + b.v_B * f;
+  w = a.w_B * (1 - f) + b.w_B * f;
+  return true;
+}
+
+double median(std::vector<double> x) {
+  if (x.empty()) return nan();
+  std::sort(x.begin(), x.end());
+  return x[x.size() / 2];
+}
+
+struct RadarRun {
+  std::vector<TwistEstimate> twist;
+  std::vector<VectorEstimate> linear;
+  EstimatorSummary summary;
+};
+
+// The radars named (all when empty), radar only, in time order through the Pipeline.
+RadarRun run(const io::NuscenesRecording& rec, const std::vector<std::string>& names, const EstimatorOptions& opt) {
+  std::vector<RadarCalibration> radars;
+  std::vector<int> index(rec.info.radars.size(), -1);
+  for (std::size_t k = 0; k < rec.info.radars.size(); ++k) {
+    if (!names.empty() && std::find(names.begin(), names.end(), rec.info.radars[k].name) == names.end()) continue;
+    index[k] = static_cast<int>(radars.size());
+    radars.push_back(rec.info.radars[k]);
+  }
+  Pipeline p(std::nullopt, radars, opt);
+  RadarRun out;
+  auto take = [&] {
+    for (auto& e : p.take_twist()) out.twist.push_back(e);
+    for (auto& e : p.take_linear()) out.linear.push_back(e);
+  };
+  for (RadarScan s : rec.scans) {
+    if (index[static_cast<std::size_t>(s.radar)] < 0) continue;
+    s.radar = index[static_cast<std::size_t>(s.radar)];
+    p.feed_scan(s);
+    take();
+  }
+  p.finish();
+  take();
+  out.summary = p.summary();
+  return out;
+}
+
+io::NuscenesRecording load_or_skip() {
+  const auto dir = twist::test::shared_data("nuscenes-scene0061-5radars");
+  if (dir.empty()) return {};
+  return io::read_nuscenes(dir);
+}
+
+constexpr const char* kSkip =
+    "shared/data/nuscenes-scene0061-5radars is absent (set TWIST_SHARED_DATA_DIR to the folder holding it)";
+
+}  // namespace
+
+// Issue targets: v_B (x, y) median error <= 0.10 m/s (goal 0.06), yaw-rate median error <= 0.02.
+TEST(PipelineNuscenes, FiveRadarsGiveVelocityAndYawRate) {
+  const auto rec = load_or_skip();
+  if (rec.scans.empty()) GTEST_SKIP() << kSkip;
+  EstimatorOptions opt = EstimatorOptions::vehicle();
+  opt.progress = false;
+  const RadarRun r = run(rec, {}, opt);
+  ASSERT_EQ(r.summary.doppler_noise.size(), 5u);
+  std::vector<double> ev, ew;
+  int nan_w_xy = 0;
+  for (const auto& e : r.twist) {
+    Vec3 v, w;
+    if (!gt_at(rec.gt, e.t, v, w)) continue;
+    ASSERT_TRUE(e.v.head<2>().allFinite() && std::isfinite(e.w.z())) << e.t;
+    // 2-D radars see neither v_z nor roll and pitch rates: NaN, never a made-up value.
+    EXPECT_TRUE(std::isnan(e.v.z()));
+    nan_w_xy += std::isnan(e.w.x()) && std::isnan(e.w.y());
+    ev.push_back((e.v.head<2>() - v.head<2>()).norm());
+    ew.push_back(std::abs(e.w.z() - w.z()));
+  }
+  ASSERT_GT(ev.size(), 3000u);
+  EXPECT_EQ(nan_w_xy, static_cast<int>(ev.size()));
+  std::printf("[ metric ] scene-0061, 5 radars, smoother: v_B (x, y) median error %.3f m/s, yaw rate median error %.4f rad/s (%zu samples)\n",
+              median(ev), median(ew), ev.size());
+  for (const auto& n : r.summary.doppler_noise) std::printf("[ metric ]   %s: Doppler noise found %.3f m/s\n", n.radar.c_str(), n.doppler);
+  EXPECT_LE(median(ev), 0.10);
+  EXPECT_LE(median(ew), 0.02);
+  // Without the gt: how far each radar's own velocity is from what the joint twist predicts at
+  // its mount, relative to speed. Speed-proportional errors (Doppler scale, mount yaw) show here.
+  for (std::size_t k = 0; k < rec.info.radars.size(); ++k) {
+    const auto& rc = rec.info.radars[k];
+    Vec3 t = rc.T_B_S.t;
+    t.z() = 0;
+    double s2 = 0;
+    int m = 0;
+    std::vector<double> rel;
+    for (const auto& scan : rec.scans) {
+      if (scan.radar != static_cast<int>(k)) continue;
+      auto it = std::lower_bound(r.twist.begin(), r.twist.end(), scan.t, [](const TwistEstimate& e, TimeNs tt) { return e.t < tt; });
+      if (it == r.twist.end() || it->t - scan.t > 5'000'000) continue;
+      RadarCalibration unk = rc;
+      const auto fe = estimate_radar_velocity(scan, unk, {}, 7);
+      if (!fe.ok) continue;
+      const Vec3 vp = rc.T_B_S.R().transpose() * (Vec3(it->v.x(), it->v.y(), 0) + Vec3(0, 0, it->w.z()).cross(t));
+      const double sp = vp.head<2>().norm();
+      if (sp < 1.0) continue;
+      const Eigen::Vector2d d = fe.v_S.head<2>() - vp.head<2>();
+      s2 += d.squaredNorm() / (sp * sp) / 2;
+      rel.push_back(d.norm() / sp / 1.1774);  // a 2-D Gaussian's |d| has median 1.1774 sigma
+      ++m;
+    }
+    std::printf("[ metric ]   %s: rms velocity disagreement with the joint twist %.2f%% of speed per axis, robust %.2f%% (%d scans)\n", rc.name.c_str(), 100 * std::sqrt(s2 / m), 100 * median(rel), m);
+  }
+}
+
+// One radar alone cannot tell v_B from w_B through its lever arm: v_B rests on the documented
+// prior on w and must come with a covariance that says so (issue target: NEES of the 2-D v_B
+// within 0.5x to 2x its 2 degrees of freedom on the front radar alone); w_B stays NaN. Each
+// radar alone is run: before, a side radar alone gave NaN in every row.
+TEST(PipelineNuscenes, EachRadarAloneGivesFiniteVelocityWithItsCovariance) {
+  const auto rec = load_or_skip();
+  if (rec.scans.empty()) GTEST_SKIP() << kSkip;
+  EstimatorOptions opt = EstimatorOptions::vehicle();
+  opt.progress = false;
+  for (const auto& radar : rec.info.radars) {
+    const RadarRun r = run(rec, {radar.name}, opt);
+    std::vector<double> ev;
+    double nees = 0, nx = 0, ny = 0;
+    int n = 0;
+    for (const auto& e : r.twist) {
+      Vec3 v, w;
+      if (!gt_at(rec.gt, e.t, v, w)) continue;
+      ASSERT_TRUE(e.v.head<2>().allFinite()) << radar.name << " " << e.t;
+      ASSERT_TRUE(std::isnan(e.w.x()) && std::isnan(e.w.y()) && std::isnan(e.w.z())) << radar.name << " " << e.t;
+      const Eigen::Vector2d d = e.v.head<2>() - v.head<2>();
+      const Eigen::Matrix2d C = e.cov.topLeftCorner<2, 2>();
+      ASSERT_TRUE(C.allFinite()) << radar.name << " " << e.t << "\n" << e.cov << "\n v " << e.v.transpose() << " w " << e.w.transpose();
+      nees += d.dot(C.inverse() * d);
+      nx += d.x() * d.x() / C(0, 0);
+      ny += d.y() * d.y() / C(1, 1);
+      ev.push_back(d.norm());
+      ++n;
+    }
+    ASSERT_GT(n, 3000) << radar.name;
+    std::printf("[ metric ] scene-0061, %-10s alone, smoother: v_B (x, y) median error %.3f m/s, NEES %.2f (2 dof, %d "
+                "samples; x %.2f, y %.2f)\n",
+                radar.name.c_str(), median(ev), nees / n, n, nx / n, ny / n);
+    if (radar.name == "front") {
+      EXPECT_GT(nees / n, 1.0);
+      EXPECT_LT(nees / n, 4.0);
+    }
+  }
+}
