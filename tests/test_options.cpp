@@ -199,13 +199,31 @@ TEST(Options, EstimatorSectionsReportFileLineAndKeyPath) {
       {"smoother:\n  knot_spacing_ns: 5\n", ":2: smoother.knot_spacing_ns: must be in [1000000, 10000000000], read 5"},
       {"smoother:\n  window_knots: 2.5\n", ":2: smoother.window_knots: expected an integer, read '2.5'"},
       {"smoother:\n  knot_spacing_ns: 0.5s\n", ":2: smoother.max_gap_ns: must exceed two knot spacings"},
-      {"radr: {x: 1}\n", ":1: radr: unknown key (known: pipeline, radar, events, smoother)"},
+      {"radr: {x: 1}\n", ":1: radr: unknown key (known: preset, pipeline, radar, events, smoother)"},
       {"events: [1, 2]\n", ":1: events: expected a map of options"},
+      {"preset: car\n", ":1: preset: must be one of agile, vehicle, read 'car'"},
   };
   for (const auto& c : cases) {
     const std::string e = estimator_error(c.yaml);
     EXPECT_EQ(e.rfind(c.error, 0), 0u) << c.yaml << " gave " << e;
   }
+}
+
+// `preset: vehicle` starts from EstimatorOptions::vehicle(); keys written beside it override it.
+TEST(Options, EstimatorPresets) {
+  const auto file = twist::test::temp_dir("preset") / "c.yaml";
+  std::ofstream(file) << "smoother: {jerk_noise_linear: 5}\npreset: vehicle\n";
+  const auto o = est::EstimatorOptions::from_yaml_file(file);
+  const auto v = est::EstimatorOptions::vehicle();
+  EXPECT_EQ(o.smoother.jerk_noise_angular, v.smoother.jerk_noise_angular);
+  EXPECT_EQ(o.smoother.jerk_noise_angular, 10.0);
+  EXPECT_EQ(o.radar_velocity_error, 0.02);
+  EXPECT_EQ(o.smoother.jerk_noise_linear, 5.0);
+  EXPECT_EQ(o.smoother.loss, est::EstimatorOptions{}.smoother.loss);
+  std::ofstream(file) << "preset: agile\n";
+  const auto a = est::EstimatorOptions::from_yaml_file(file);
+  EXPECT_EQ(a.smoother.jerk_noise_angular, est::EstimatorOptions{}.smoother.jerk_noise_angular);
+  EXPECT_EQ(a.radar_velocity_error, 0.0);
 }
 
 TEST(Options, BodyVelocitySection) {

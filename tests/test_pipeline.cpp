@@ -263,7 +263,7 @@ TEST(Pipeline, ConfigFileErrorsNameTheFile) {
     EstimatorOptions::from_yaml_file(dir / "c.yaml");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("c.yaml:3: radr: unknown key (known: pipeline, radar, events, smoother)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("c.yaml:3: radr: unknown key (known: preset, pipeline, radar, events, smoother)"), std::string::npos) << e.what();
   }
   std::ofstream(dir / "d.yaml") << "pipeline:\n  use_radar: false\n  run_smoother: false\n";
   const auto o = EstimatorOptions::from_yaml_file(dir / "d.yaml");
