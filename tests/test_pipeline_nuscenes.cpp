@@ -9,9 +9,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "test_util.h"
 #include "twist/est/pipeline.h"
+#include "twist/est/radar_multi.h"
 #include "twist/io/nuscenes.h"
 
 using namespace twist;
@@ -133,6 +135,55 @@ TEST(PipelineNuscenes, FiveRadarsGiveVelocityAndYawRate) {
     }
     std::printf("[ metric ]   %s: rms velocity disagreement with the joint twist %.2f%% of speed per axis, robust %.2f%% (%d scans)\n", rc.name.c_str(), 100 * std::sqrt(s2 / m), 100 * median(rel), m);
   }
+}
+
+// The alternative to the smoother: a joint multi-radar front-end (radar_multi) on the
+// latest scan of every radar within 60 ms (each radar's noise found as the pipeline does, level
+// mounts as the pipeline takes them). The smoother fuses the same scans with their times and a
+// motion model; it must do at least as well on v_B and on the yaw rate.
+TEST(PipelineNuscenes, SmootherBeatsTheJointMultiRadarFrontEnd) {
+  const auto rec = load_or_skip();
+  if (rec.scans.empty()) GTEST_SKIP() << kSkip;
+  const std::size_t K = rec.info.radars.size();
+  std::vector<DopplerNoiseTracker> noise(K);
+  std::vector<std::optional<std::pair<TimeNs, SensorVelocity>>> latest(K);
+  std::vector<double> ev_joint, ew_joint;
+  std::uint64_t seed = 1;
+  for (const auto& scan : rec.scans) {
+    const std::size_t k = static_cast<std::size_t>(scan.radar);
+    RadarCalibration rc = rec.info.radars[k];
+    if (noise[k].has_estimate()) rc.noise.doppler = noise[k].sigma();
+    RadarEgoResult r = estimate_radar_velocity(scan, rc, {}, seed++);
+    if (!r.ok) continue;
+    noise[k].add(r.doppler_sigma * r.residual_scale, r.num_inliers);
+    rc.T_B_S.t.z() = 0.0;
+    latest[k] = std::make_pair(scan.t, sensor_velocity(r, rc));
+    std::vector<SensorVelocity> group;
+    for (const auto& l : latest)
+      if (l && scan.t - l->first <= 60'000'000) group.push_back(l->second);
+    if (group.size() < 3) continue;
+    const BodyVelocityResult b = body_velocity_from_radars(group);
+    Vec3 v, w;
+    if (!b.ok || !gt_at(rec.gt, scan.t, v, w)) continue;
+    ev_joint.push_back((b.v_B.head<2>() - v.head<2>()).norm());
+    ew_joint.push_back(std::abs(b.w_B.z() - w.z()));
+  }
+  EstimatorOptions opt = EstimatorOptions::vehicle();
+  opt.progress = false;
+  const RadarRun r = run(rec, {}, opt);
+  std::vector<double> ev, ew;
+  for (const auto& e : r.twist) {
+    Vec3 v, w;
+    if (!gt_at(rec.gt, e.t, v, w)) continue;
+    ev.push_back((e.v.head<2>() - v.head<2>()).norm());
+    ew.push_back(std::abs(e.w.z() - w.z()));
+  }
+  ASSERT_GT(ev_joint.size(), 1000u);
+  std::printf("[ metric ] scene-0061, 5 radars: joint front-end (%zu solves) v_B median error %.3f m/s, yaw rate "
+              "%.4f rad/s; smoother v_B %.3f m/s, yaw rate %.4f rad/s\n",
+              ev_joint.size(), median(ev_joint), median(ew_joint), median(ev), median(ew));
+  EXPECT_LE(median(ev), median(ev_joint));
+  EXPECT_LE(median(ew), median(ew_joint));
 }
 
 // One radar alone cannot tell v_B from w_B through its lever arm: v_B rests on the documented

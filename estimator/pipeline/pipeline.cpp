@@ -227,6 +227,20 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
                            " smoother update(s): the data span less than one knot spacing (" +
                            io::number_text(static_cast<std::int64_t>(opt.smoother.knot_spacing_ns)) +
                            " ns) or gave no usable measurement");
+  if (pipe.runs_smoother() && !pipe.runs_events() && pipe.runs_radar()) {
+    std::string unobserved;
+    for (int i = 0; i < 3; ++i)
+      if (!pipe.w_observed()[static_cast<std::size_t>(i)]) unobserved += std::string(unobserved.empty() ? "" : ", ") + "w" + "xyz"[i];
+    if (!unobserved.empty()) {
+      const double sd = opt.radar_only_angular_prior;
+      sum.warnings.push_back(
+          "radar only: the radars' lever arms do not determine " + unobserved + " (NaN in twist.csv); " +
+          (sd > 0 ? "where a lever arm needs them, v_B rests on the prior w ~ N(0, (" + io::number_text(sd) +
+                        " rad/s)^2) (pipeline.radar_only_angular_prior) and its covariance says so"
+                  : std::string("with pipeline.radar_only_angular_prior 0, v_B is NaN where a lever arm needs them")) +
+          "; a level 2-D radar's mounting height is left out of its lever arm");
+    }
+  }
   sum.wall_seconds = seconds_since(wall0);
   sum.sequence_seconds = ns_to_s(info.duration_ns);
   return sum;

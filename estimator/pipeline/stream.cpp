@@ -39,6 +39,12 @@ void check_scan(const RadarScan& s, std::size_t radars) {
   }
 }
 
+// A 2-D radar whose plane is level in B (its z within 5 deg of B's): radar only, its mounting
+// height is dropped from the lever arm (see feed_scan).
+bool level_2d(const RadarCalibration& r) {
+  return r.dims == 2 && std::abs(r.T_B_S.R()(2, 2)) > std::cos(5.0 * M_PI / 180.0);
+}
+
 // Radar only: the components of w_B that the radars' lever arms determine at one instant. Each
 // radar k observes rows of v_Sk = R_k^T v_B - R_k^T [t_k]x w_B (x, y of a 2-D radar, whose
 // mounting height is dropped when it is level, as feed_scan does); w_i is determined when e_i
@@ -48,7 +54,7 @@ std::array<bool, 3> radar_observed_rotation(const std::vector<RadarCalibration>&
   for (const auto& r : radars) {
     const Mat3 R = r.T_B_S.R();
     Vec3 t = r.T_B_S.t;
-    if (r.dims == 2 && std::abs(R(2, 2)) > std::cos(5.0 * M_PI / 180.0)) t.z() = 0.0;
+    if (level_2d(r)) t.z() = 0.0;
     Eigen::Matrix<double, 3, 6> A;
     A << R.transpose(), -R.transpose() * skew(t);
     const int rows = r.dims == 2 ? 2 : 3;
@@ -151,6 +157,7 @@ void Pipeline::collect_angular() {
     front_ang_.push_back(e);
     ++sum_.angular_estimates;
     w_latest_ = e.value;
+    w_latest_cov_ = e.cov;
     // Tightly coupled, the flows above carry this information already.
     if (smoother_ && !tight_) smoother_->add(efe_->angular_measurement(e));
   }
@@ -207,18 +214,23 @@ void Pipeline::feed_scan(const RadarScan& scan) {
   ++sum_.scans;
   if (r.ok) {
     ++sum_.scans_ok;
-    VectorEstimate vb = radar_to_body(scan_t, r.v_S, r.cov, rc.T_B_S, w_latest_);
+    // Radar only, a 2-D radar level in B: its mounting height is the one lever arm through
+    // which roll and pitch rates move it in its plane, far too short against the extrinsics'
+    // errors to measure them (on nuScenes it turned 0.1 m/s of mount error into 0.5 rad/s of
+    // roll). Drop it: w_x, w_y stay unobserved (NaN), at an error of |w_xy| t_z in v_B.
+    if (!efe_ && level_2d(rc)) rc.T_B_S.t.z() = 0.0;
+    // front_linear: v_B = R v_S - w x t with the best w at hand and its covariance through the
+    // lever arm, [t]x Sigma_w [t]x^T (see lever_arm_rate).
+    Vec3 w;
+    Mat3 Sw;
+    lever_arm_rate(w, Sw);
+    VectorEstimate vb = radar_to_body(scan_t, r.v_S, r.cov, rc.T_B_S, w);
+    const Mat3 T = skew(rc.T_B_S.t);
+    vb.cov += T * Sw * T.transpose();
     add_velocity_error(vb.value, vb.cov);
     front_lin_.push_back(vb);
     if (efe_ && vb.value.allFinite()) efe_->set_linear_velocity(scan_t, vb.value);
-    if (smoother_ && !efe_) {
-      add_angular_prior(scan_t);
-      // Radar only, a 2-D radar level in B: its mounting height is the one lever arm through
-      // which roll and pitch rates move it in its plane, far too short against the extrinsics'
-      // errors to measure them (on nuScenes it turned 0.1 m/s of mount error into 0.5 rad/s of
-      // roll). Drop it: w_x, w_y stay unobserved (NaN), at an error of |w_xy| t_z in v_B.
-      if (rc.dims == 2 && std::abs(rc.T_B_S.R()(2, 2)) > std::cos(5.0 * M_PI / 180.0)) rc.T_B_S.t.z() = 0.0;
-    }
+    if (smoother_ && !efe_) add_angular_prior(scan_t);
     if (tight_) {
       const DopplerScanMeasurement dm = doppler_measurement(scan, r, rc);
       if (!dm.points.empty()) smoother_->add(dm);
@@ -229,6 +241,29 @@ void Pipeline::feed_scan(const RadarScan& scan) {
     sum_.last_scan_refusal = r.reason;
   }
   drain_smoother(false);
+}
+
+// The angular rate for a scan's lever arm in front_linear, and its covariance: with a camera
+// the event front-end's latest estimate (zero before the first); radar only, the smoother's
+// newest estimate where the radars determine w_B, else 0 under the prior radar_only_angular_prior.
+void Pipeline::lever_arm_rate(Vec3& w, Mat3& Sw) const {
+  if (efe_) {
+    w = w_latest_;
+    Sw = w_latest_cov_.allFinite() ? w_latest_cov_ : Mat3::Zero();
+    return;
+  }
+  const double sd = options_.radar_only_angular_prior;
+  w.setZero();
+  Sw = Mat3::Identity() * sd * sd;
+  if (!smoother_ || !smoother_->has_estimate()) return;
+  const TwistEstimate e = smoother_->estimate_at(smoother_->query_end_ns());
+  for (int i = 0; i < 3; ++i) {
+    const double var = e.cov(3 + i, 3 + i);
+    if (w_observed_[static_cast<std::size_t>(i)] && std::isfinite(e.w[i]) && std::isfinite(var)) {
+      w[i] = e.w[i];
+      Sw(i, i) = var;
+    }
+  }
 }
 
 // Radar only, nothing measures w_B but the radars' lever arms: one radar cannot separate v_B

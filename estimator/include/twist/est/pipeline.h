@@ -159,6 +159,8 @@ class Pipeline {
   bool runs_radar() const { return options_.use_radar && !radars_.empty(); }
   bool runs_events() const { return efe_.has_value(); }
   bool runs_smoother() const { return smoother_.has_value(); }
+  // Radar only: which components of w_B the radars' lever arms determine (all true otherwise).
+  const std::array<bool, 3>& w_observed() const { return w_observed_; }
   // Counts and time spent so far (wall_seconds and sequence_seconds are the caller's).
   EstimatorSummary summary() const;
 
@@ -173,6 +175,7 @@ class Pipeline {
   // holds, the radars' speed-proportional error added to the covariance of v.
   TwistEstimate mask_prior(TwistEstimate e) const;
   void add_velocity_error(const Vec3& v, Mat3& cov) const;
+  void lever_arm_rate(Vec3& w, Mat3& Sw) const;
 
   EstimatorOptions options_;
   std::vector<RadarCalibration> radars_;  // Doppler noise floored at min_doppler_sigma
@@ -191,6 +194,7 @@ class Pipeline {
   TimeNs batch_end_ = 0;
 
   Vec3 w_latest_ = Vec3::Zero();  // lever-arm term of a radar: the latest angular estimate
+  Mat3 w_latest_cov_ = Mat3::Zero();
   std::vector<TimeNs> last_scan_t_;  // per radar, for the time order
   std::vector<bool> noise_unknown_;  // per radar: sequence.yaml states no Doppler noise
   std::vector<DopplerNoiseTracker> noise_;  // per radar: its Doppler noise found so far
