@@ -1,6 +1,7 @@
 #include "twist/kinematics.h"
 
 #include <Eigen/SVD>
+#include <cmath>
 
 namespace twist {
 
@@ -14,8 +15,10 @@ StampedPose TwistIntegrator::add(const TwistSample& w) {
   if (started_) {
     const double dt = ns_to_s(w.t - last_.t);
     Vec3 v = 0.5 * (w.v + last_.v), wm = 0.5 * (w.w + last_.w);
-    if (!v.allFinite()) v.setZero();
-    if (!wm.allFinite()) wm.setZero();
+    // An unobserved component (NaN) counts as zero, each on its own: a car's 2-D radars leave
+    // v_z, w_x and w_y unobserved, and its planar path must still integrate.
+    v = v.unaryExpr([](double x) { return std::isfinite(x) ? x : 0.0; });
+    wm = wm.unaryExpr([](double x) { return std::isfinite(x) ? x : 0.0; });
     const Mat3 dR = exp_so3(wm * dt);
     // Midpoint rule on the rotation: the velocity acts at the mid-interval orientation.
     p_ += R_ * exp_so3(0.5 * wm * dt) * v * dt;

@@ -12,8 +12,8 @@ namespace twist {
 Mat3 exp_so3(const Vec3& phi);
 
 // Pose by integrating the twist: R_{k+1} = R_k Exp(w dt), p_{k+1} = p_k + R_k Exp(w dt / 2) v dt
-// (v, w the midpoint values of the interval); starts at the identity. Samples with NaN are held
-// over (zero motion).
+// (v, w the midpoint values of the interval); starts at the identity. A NaN component (not
+// observed) counts as zero motion along or about it, each component on its own.
 std::vector<StampedPose> integrate_twist(const std::vector<TwistSample>& twist);
 
 // The same, one sample at a time (for a twist stream of any length).
