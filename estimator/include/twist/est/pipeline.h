@@ -141,7 +141,10 @@ class Pipeline {
   void finish();
 
   // What was produced since the last call, oldest first: the rows of front_linear.csv (v_B of
-  // each solved scan), front_angular.csv (w_B of each event front-end solve) and twist.csv (the
+  // each solved scan, v_B = R_BS v_S - w_B x t_BS: w_B is the event front-end's latest estimate
+  // (zero before its first) or, radar only, the smoother's newest where the radars determine it
+  // and 0 under radar_only_angular_prior where they do not; its covariance enters through the
+  // lever arm, [t]x Sigma_w [t]x^T, as does radar_velocity_error), front_angular.csv (w_B of each event front-end solve) and twist.csv (the
   // smoother's fixed-lag samples at its output rate, with their 6x6 covariance of (v_B, w_B)).
   // Radar only: v_B rests on the prior radar_only_angular_prior where the radars' lever arms do
   // not determine w_B; the w_B components they do not determine are NaN, as are their rows and
