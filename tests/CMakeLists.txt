@@ -77,3 +77,11 @@ if(TARGET twist-gen)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_kill.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/tests/kill_test)
   set_tests_properties(kill_leaves_whole_files PROPERTIES LABELS e2e TIMEOUT 600)
 endif()
+
+# twist-convert on the shared nuScenes scene, then twist-estimate and twist-eval on it, and the
+# converter's refusals.
+if(TARGET twist-convert AND TARGET twist-eval)
+  add_test(NAME convert_nuscenes
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_convert.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/tests/convert_test ${TWIST_SHARED_DATA_DIR})
+  set_tests_properties(convert_nuscenes PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
