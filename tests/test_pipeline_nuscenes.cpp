@@ -91,6 +91,7 @@ TEST(PipelineNuscenes, FiveRadarsGiveVelocityAndYawRate) {
   const RadarRun r = run(rec, {}, opt);
   ASSERT_EQ(r.summary.doppler_noise.size(), 5u);
   std::vector<double> ev, ew;
+  double nees = 0;
   int nan_w_xy = 0;
   for (const auto& e : r.twist) {
     Vec3 v, w;
@@ -101,8 +102,15 @@ TEST(PipelineNuscenes, FiveRadarsGiveVelocityAndYawRate) {
     nan_w_xy += std::isnan(e.w.x()) && std::isnan(e.w.y());
     ev.push_back((e.v.head<2>() - v.head<2>()).norm());
     ew.push_back(std::abs(e.w.z() - w.z()));
+    Eigen::Vector3d d(e.v.x() - v.x(), e.v.y() - v.y(), e.w.z() - w.z());
+    Eigen::Matrix3d C;
+    C << e.cov(0, 0), e.cov(0, 1), e.cov(0, 5), e.cov(1, 0), e.cov(1, 1), e.cov(1, 5), e.cov(5, 0), e.cov(5, 1), e.cov(5, 5);
+    nees += d.dot(C.inverse() * d);
   }
   ASSERT_GT(ev.size(), 3000u);
+  std::printf("[ metric ] scene-0061, 5 radars, smoother: NEES of (vx, vy, wz) %.2f (3 dof); v_B p99 error %.3f m/s, max %.3f\n",
+              nees / static_cast<double>(ev.size()), [&] { auto x = ev; std::sort(x.begin(), x.end()); return x[x.size() * 99 / 100]; }(),
+              *std::max_element(ev.begin(), ev.end()));
   EXPECT_EQ(nan_w_xy, static_cast<int>(ev.size()));
   std::printf("[ metric ] scene-0061, 5 radars, smoother: v_B (x, y) median error %.3f m/s, yaw rate median error %.4f rad/s (%zu samples)\n",
               median(ev), median(ew), ev.size());
