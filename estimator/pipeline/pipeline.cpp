@@ -94,6 +94,9 @@ void EstimatorSummary::print(std::ostream& os) const {
     os << "  radar " << n.radar << ": Doppler noise unstated, found " << std::setprecision(3) << n.doppler
        << " m/s (median of its last scans; " << n.scans << " scans)\n";
   os << "  twist samples: " << twist_samples << "\n";
+  for (const auto& o : time_offsets)
+    os << "  " << o.sensor << ": clock offset estimated " << std::setprecision(4) << 1e-6 * o.offset_ns << " ms +- "
+       << 1e-6 * o.sigma_ns << " ms\n";
   if (smoother.updates) {
     os << "  smoother: " << smoother.updates << " updates, mean " << std::setprecision(3)
        << 1e3 * smoother.update_seconds_total / smoother.updates << " ms, max " << 1e3 * smoother.update_seconds_max

@@ -378,7 +378,17 @@ EstimatorSummary Pipeline::summary() const {
   s.doppler_noise.clear();
   for (std::size_t k = 0; k < radars_.size(); ++k)
     if (noise_unknown_[k]) s.doppler_noise.push_back({radars_[k].name, noise_[k].sigma(), noise_[k].scans()});
-  if (smoother_) s.smoother = smoother_->stats();
+  if (smoother_) {
+    s.smoother = smoother_->stats();
+    const SmootherOptions& so = options_.smoother;
+    if (so.estimate_time_offsets && camera_)
+      s.time_offsets.push_back({"camera", smoother_->camera_time_offset_ns(), smoother_->camera_time_offset_sigma_ns()});
+    if (so.estimate_radar_time_offsets)
+      for (std::size_t k = 0; k < radars_.size(); ++k)
+        if (static_cast<int>(k) != so.reference_radar)
+          s.time_offsets.push_back({"radar " + radars_[k].name, smoother_->radar_time_offset_ns(static_cast<int>(k)),
+                                    smoother_->radar_time_offset_sigma_ns(static_cast<int>(k))});
+  }
   return s;
 }
 

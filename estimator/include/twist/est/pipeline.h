@@ -92,6 +92,11 @@ struct EstimatorSummary {
     int scans = 0;       // it rests on
   };
   std::vector<FoundNoise> doppler_noise;        // radars whose sequence.yaml states no Doppler noise
+  struct FoundOffset {
+    std::string sensor;
+    double offset_ns = 0, sigma_ns = 0;  // the smoother's estimate and its 1-sigma
+  };
+  std::vector<FoundOffset> time_offsets;        // clock offsets the smoother estimated
   std::size_t twist_samples = 0;
   SmootherStats smoother;
   double wall_seconds = 0;
