@@ -125,8 +125,10 @@ NuscenesRecording read_nuscenes(const fs::path& dir, const NuscenesOptions& opt)
         const double r = std::hypot(x, y);
         if (!(r > 0.0)) csv.line().fail("detection at range 0");
         if (!kept(opt.ambig_states, csv.get(cam)) || !kept(opt.valid_states, csv.get(cva))) continue;
+        const double d = (vx * x + vy * y) / r;
+        if (!std::isfinite(d)) csv.line().fail("range rate (vx x + vy y) / r is not finite");
         scan.points.emplace_back(x, y, 0.0);
-        scan.doppler.push_back((vx * x + vy * y) / r);
+        scan.doppler.push_back(d);
         scan.snr_db.push_back(csv.get(crcs));  // RCS (dBsm): the ARS408 reports no SNR
       }
       rec.detections_kept += scan.size();
