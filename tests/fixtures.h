@@ -12,6 +12,18 @@
 
 namespace twist::test {
 
+// v_B and w_B of a ground truth linearly interpolated at t; false outside its span.
+inline bool gt_at(const std::vector<GroundTruthSample>& gt, TimeNs t, Vec3& v, Vec3& w) {
+  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const GroundTruthSample& g, TimeNs tt) { return g.t < tt; });
+  if (it == gt.begin() || it == gt.end()) return false;
+  const auto& a = *(it - 1);
+  const auto& b = *it;
+  const double f = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
+  v = a.v_B * (1 - f) + b.v_B * f;
+  w = a.w_B * (1 - f) + b.w_B * f;
+  return true;
+}
+
 inline Event make_event(TimeNs t, int x, int y, int p) {
   Event e;
   e.t = t;

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "fixtures.h"
 #include "test_util.h"
 #include "twist/est/pipeline.h"
 #include "twist/est/radar_multi.h"
@@ -18,19 +19,10 @@
 
 using namespace twist;
 using namespace twist::est;
+using twist::test::gt_at;
 
 namespace {
 
-bool gt_at(const std::vector<GroundTruthSample>& gt, TimeNs t, Vec3& v, Vec3& w) {
-  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const GroundTruthSample& g, TimeNs tt) { return g.t < tt; });
-  if (it == gt.begin() || it == gt.end()) return false;
-  const auto& a = *(it - 1);
-  const auto& b = *it;
-  const double f = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
-  v = a.v_B * (1 - f) + b.v_B * f;
-  w = a.w_B * (1 - f) + b.w_B * f;
-  return true;
-}
 
 double median(std::vector<double> x) {
   if (x.empty()) return nan();

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "fixtures.h"
 #include "test_util.h"
 #include "twist/est/radar_ego.h"
 #include "twist/io/nuscenes.h"
@@ -16,6 +17,7 @@
 
 using namespace twist;
 using namespace twist::est;
+using twist::test::gt_at;
 
 namespace {
 
@@ -145,22 +147,6 @@ TEST(RadarEgoNuscenes, Scene0061FrontRadarMatchesGroundTruth) {
 
 // ---------------------------------------------------------------------------------------------
 // All five radars of scene-0061 (shared/data/nuscenes-scene0061-5radars), read by io::read_nuscenes.
-
-namespace {
-
-// gt (v_B, w_B) linearly interpolated at t; false outside the gt's span.
-bool gt_at(const std::vector<GroundTruthSample>& gt, TimeNs t, Vec3& v, Vec3& w) {
-  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const GroundTruthSample& g, TimeNs tt) { return g.t < tt; });
-  if (it == gt.begin() || it == gt.end()) return false;
-  const auto& a = *(it - 1);
-  const auto& b = *it;
-  const double f = static_cast<double>(t - a.t) / static_cast<double>(b.t - a.t);
-  v = a.v_B * (1 - f) + b.v_B * f;
-  w = a.w_B * (1 - f) + b.w_B * f;
-  return true;
-}
-
-}  // namespace
 
 // Each radar alone, its Doppler noise unstated (as the ARS408's data sheet leaves it): found from
 // the data and tracked over scans as the pipeline does, against the gt carried to the mount.
