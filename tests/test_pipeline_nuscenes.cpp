@@ -23,7 +23,6 @@ using twist::test::gt_at;
 
 namespace {
 
-
 double median(std::vector<double> x) {
   if (x.empty()) return nan();
   std::sort(x.begin(), x.end());
