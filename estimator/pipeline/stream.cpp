@@ -172,7 +172,7 @@ void Pipeline::drain_smoother(bool final_flush) {
     smoother_->update();
   }
   for (const auto& s : smoother_->take_output()) {
-    twist_.push_back(mask_prior(s));
+    twist_.push_back(output_sample(s));
     ++sum_.twist_samples;
   }
   sum_.smoother_seconds += seconds_since(t0);
@@ -350,7 +350,7 @@ void Pipeline::add_velocity_error(const Vec3& v, Mat3& cov) const {
     if (std::isfinite(v[i])) cov(i, i) += e * e * speed2;
 }
 
-TwistEstimate Pipeline::mask_prior(TwistEstimate e) const {
+TwistEstimate Pipeline::output_sample(TwistEstimate e) const {
   Mat3 cv = e.cov.topLeftCorner<3, 3>();
   add_velocity_error(e.v, cv);
   e.cov.topLeftCorner<3, 3>() = cv;

@@ -181,7 +181,7 @@ class Pipeline {
   void add_angular_prior(TimeNs t);
   // The smoother's output as the pipeline gives it: NaN on the w components only the prior
   // holds, the radars' speed-proportional error added to the covariance of v.
-  TwistEstimate mask_prior(TwistEstimate e) const;
+  TwistEstimate output_sample(TwistEstimate e) const;
   void add_velocity_error(const Vec3& v, Mat3& cov) const;
   void lever_arm_rate(Vec3& w, Mat3& Sw) const;
 
