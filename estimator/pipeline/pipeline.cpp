@@ -55,6 +55,9 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .value("noise_memory_scans", &S::noise_memory_scans, "", "unknown noise: last scans pooled into a radar's scale", io::ge(1))
       .value("radar_velocity_error", &S::radar_velocity_error, "",
              "radar velocity error relative to speed, added to the covariance", io::ge(0))
+      .value("calibrate_mount_yaw", &S::calibrate_mount_yaw, "",
+             "road vehicle: estimate and apply each level 2-D radar's mount yaw (no side slip at B)")
+      .value("mount_yaw_min_scans", &S::mount_yaw_min_scans, "", "scans of a radar before its yaw is applied", io::ge(1))
       .value("radar_only_angular_prior", &S::radar_only_angular_prior, "rad/s",
              "without a camera: prior sigma of w_B at every knot (0: off)", io::ge(0))
       .value("event_chunk", &S::event_chunk, "", "events read per chunk (bounds memory)", io::ge(1))
@@ -73,6 +76,7 @@ EstimatorOptions EstimatorOptions::vehicle() {
   EstimatorOptions o;
   o.smoother.jerk_noise_angular = 10.0;
   o.radar_velocity_error = 0.02;
+  o.calibrate_mount_yaw = true;
   return o;
 }
 
@@ -94,6 +98,9 @@ void EstimatorSummary::print(std::ostream& os) const {
     os << "  radar " << n.radar << ": Doppler noise unstated, found " << std::setprecision(3) << n.doppler
        << " m/s (median of its last scans; " << n.scans << " scans)\n";
   os << "  twist samples: " << twist_samples << "\n";
+  for (const auto& y : mount_yaw)
+    os << "  radar " << y.radar << ": mount yaw error found " << std::setprecision(3) << y.yaw * 180.0 / M_PI
+       << " deg (median of " << y.scans << " scans; " << (y.applied ? "applied" : "too few to apply") << ")\n";
   for (const auto& o : time_offsets)
     os << "  " << o.sensor << ": clock offset estimated " << std::setprecision(4) << 1e-6 * o.offset_ns << " ms +- "
        << 1e-6 * o.sigma_ns << " ms\n";

@@ -46,6 +46,10 @@ struct EstimatorOptions {
                                     // that persists over scans (Doppler scale, mount yaw): added to
                                     // the covariances of front_linear and of the twist's v; 0 for
                                     // simulated radars, whose model is exact
+  bool calibrate_mount_yaw = false; // road vehicle: estimate each level 2-D radar's mount yaw error
+                                    // against B's x axis as the direction of travel (no side slip
+                                    // at B's origin, the rear axle), and apply it once it settles
+  int mount_yaw_min_scans = 40;     // scans of a radar (above 1 m/s) before its yaw is applied
   double radar_only_angular_prior = 0.5;  // rad/s; without a camera, w_B ~ N(0, this^2) over each
                                     // second (one radar cannot tell v_B from w_B through its lever
                                     // arm); 0: off
@@ -74,7 +78,9 @@ struct EstimatorOptions {
   //            rate median error 0.040 rad/s at 1000, 0.010 at 10; v_B unchanged); and its radars
   //            carry speed-proportional errors of 2% (radar_velocity_error): without the gt, the
   //            five ARS408s of that scene disagree with their joint twist by 0.5-2.3% of speed
-  //            per axis (robust rms; mount yaw and Doppler scale).
+  //            per axis (robust rms; mount yaw and Doppler scale). B is at the rear axle (ISO
+  //            8855, nuScenes), which does not slip sideways: calibrate_mount_yaw finds each radar's
+  //            mount yaw against it (on scene-0061: -0.3 to +1.6 deg; v_B median 0.082 -> 0.050).
   static EstimatorOptions agile() { return {}; }
   static EstimatorOptions vehicle();
   void print(std::ostream& os) const;  // the full configuration with comments, read back the same
@@ -97,6 +103,13 @@ struct EstimatorSummary {
     double offset_ns = 0, sigma_ns = 0;  // the smoother's estimate and its 1-sigma
   };
   std::vector<FoundOffset> time_offsets;        // clock offsets the smoother estimated
+  struct FoundYaw {
+    std::string radar;
+    double yaw = 0;      // rad: the mount's yaw error found (true = stated * Rz(yaw))
+    int scans = 0;       // it rests on
+    bool applied = false;
+  };
+  std::vector<FoundYaw> mount_yaw;              // calibrate_mount_yaw: per level 2-D radar
   std::size_t twist_samples = 0;
   SmootherStats smoother;
   double wall_seconds = 0;
@@ -184,6 +197,7 @@ class Pipeline {
   TwistEstimate output_sample(TwistEstimate e) const;
   void add_velocity_error(const Vec3& v, Mat3& cov) const;
   void lever_arm_rate(Vec3& w, Mat3& Sw) const;
+  void calibrate_yaw(std::size_t radar, const RadarEgoResult& r);
 
   EstimatorOptions options_;
   std::vector<RadarCalibration> radars_;  // Doppler noise floored at min_doppler_sigma
@@ -208,6 +222,7 @@ class Pipeline {
   std::vector<DopplerNoiseTracker> noise_;  // per radar: its Doppler noise found so far
   TimeNs next_prior_t_ = std::numeric_limits<TimeNs>::min();  // radar only: the next knot's w prior
   std::array<bool, 3> w_observed_{true, true, true};  // radar only: what the lever arms determine
+  std::vector<std::vector<double>> yaw_samples_;  // calibrate_mount_yaw: per radar, per scan (rad)
   std::optional<TimeNs> last_imu_t_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
   std::vector<TwistEstimate> twist_;
