@@ -199,7 +199,7 @@ TEST(Options, EstimatorSectionsReportFileLineAndKeyPath) {
       {"smoother:\n  knot_spacing_ns: 5\n", ":2: smoother.knot_spacing_ns: must be in [1000000, 10000000000], read 5"},
       {"smoother:\n  window_knots: 2.5\n", ":2: smoother.window_knots: expected an integer, read '2.5'"},
       {"smoother:\n  knot_spacing_ns: 0.5s\n", ":2: smoother.max_gap_ns: must exceed two knot spacings"},
-      {"radr: {x: 1}\n", ":1: radr: unknown key (known: preset, pipeline, radar, events, smoother)"},
+      {"radr: {x: 1}\n", ":1: radr: unknown key (known: preset, pipeline, radar, events, smoother, mount_yaw)"},
       {"events: [1, 2]\n", ":1: events: expected a map of options"},
       {"preset: car\n", ":1: preset: must be one of agile, vehicle, read 'car'"},
   };

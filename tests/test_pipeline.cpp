@@ -10,6 +10,7 @@
 #include <fstream>
 #include <random>
 #include <stdexcept>
+#include <tuple>
 
 #include "fixtures.h"
 #include "test_util.h"
@@ -263,7 +264,7 @@ TEST(Pipeline, ConfigFileErrorsNameTheFile) {
     EstimatorOptions::from_yaml_file(dir / "c.yaml");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("c.yaml:3: radr: unknown key (known: preset, pipeline, radar, events, smoother)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("c.yaml:3: radr: unknown key (known: preset, pipeline, radar, events, smoother, mount_yaw)"), std::string::npos) << e.what();
   }
   std::ofstream(dir / "d.yaml") << "pipeline:\n  use_radar: false\n  run_smoother: false\n";
   const auto o = EstimatorOptions::from_yaml_file(dir / "d.yaml");
@@ -446,4 +447,112 @@ TEST(Pipeline, IntegrateConstantTwistIsAHelix) {
   const Vec3 expected(R * std::sin(0.5 * T), R * (1 - std::cos(0.5 * T)), 0.2 * T);
   EXPECT_LT((poses.back().T.t - expected).norm(), 1e-6);
   EXPECT_NEAR(Eigen::AngleAxisd(poses.back().T.q).angle(), 1.0, 1e-9);
+}
+
+namespace {
+
+// A car: B at the rear axle, which does not slip sideways (v_B = (s, 0, 0)), with three level
+// 2-D radars whose true mounts are turned from their stated yaw by `yaw_error` (rad). Static
+// points in each radar's field of view; Doppler d = -h^T v_S with v_S from the true mount, plus
+// N(0, sd). The Doppler noise is left unstated.
+struct CarRun {
+  std::vector<RadarCalibration> stated;
+  std::vector<RadarScan> scans;
+  std::vector<double> yaw_error;
+};
+
+CarRun make_car(double sd, double outlier_fraction, std::uint64_t seed) {
+  CarRun c;
+  const double deg = M_PI / 180.0;
+  struct Mount {
+    const char* name;
+    Vec3 t;
+    double yaw, error;
+  };
+  const Mount mounts[] = {{"front", {3.4, 0.0, 0.5}, 0.0, 0.5 * deg},
+                          {"left", {2.4, 0.8, 0.8}, 90 * deg, -1.0 * deg},
+                          {"rear_right", {-0.56, -0.6, 0.5}, -170 * deg, 0.8 * deg}};
+  std::vector<Mat3> R_true;
+  for (const auto& m : mounts) {
+    RadarCalibration rc;
+    rc.name = m.name;
+    rc.dims = 2;
+    rc.T_B_S.t = m.t;
+    rc.T_B_S.q = Quat(Eigen::AngleAxisd(m.yaw, Vec3::UnitZ()));
+    rc.noise.doppler = nan();
+    c.stated.push_back(rc);
+    c.yaw_error.push_back(m.error);
+    R_true.push_back(Eigen::AngleAxisd(m.yaw + m.error, Vec3::UnitZ()).toRotationMatrix());
+  }
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1), ur(5, 50), z(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  // 13 Hz per radar, phases 0, 25 and 50 ms; 20 s.
+  for (TimeNs t0 = 0; t0 < 20 * kNsPerS; t0 += 77'000'000) {
+    for (int k = 0; k < 3; ++k) {
+      const TimeNs t = t0 + k * 25'000'000;
+      const double ts = ns_to_s(t);
+      const Vec3 v(6.0 + 2.0 * std::sin(0.4 * ts), 0.0, 0.0), w(0.0, 0.0, 0.15 * std::sin(0.3 * ts));
+      const Vec3 v_S = R_true[static_cast<std::size_t>(k)].transpose() * (v + w.cross(mounts[k].t));
+      RadarScan s;
+      s.t = t;
+      s.radar = k;
+      for (int i = 0; i < 60; ++i) {
+        const double az = 1.0 * u(rng), r = ur(rng);
+        const Vec3 p(r * std::cos(az), r * std::sin(az), 0.0);
+        double d = -p.normalized().dot(v_S) + sd * g(rng);
+        if (z(rng) < outlier_fraction) d += (u(rng) > 0 ? 1 : -1) * (1.0 + 3.0 * z(rng));
+        s.points.push_back(p);
+        s.doppler.push_back(d);
+      }
+      c.scans.push_back(s);
+    }
+  }
+  return c;
+}
+
+std::vector<EstimatorSummary::FoundYaw> run_car(const CarRun& c, EstimatorOptions opt) {
+  opt.progress = false;
+  Pipeline p(std::nullopt, c.stated, opt);
+  for (const auto& s : c.scans) p.feed_scan(s);
+  p.finish();
+  return p.summary().mount_yaw;
+}
+
+}  // namespace
+
+// calibrate_mount_yaw finds each radar's mount yaw error without a ground truth, from the other
+// radars and the no-slip rear axle. A group's scans are up to 50 ms apart while its twist is
+// taken as one: at this drive's yaw acceleration (up to 0.045 rad/s^2) the front mount's lateral
+// velocity moves by 0.045 * 0.05 * 3.4 = 0.008 m/s in that time, 0.07 deg at 6 m/s. That bounds
+// the exact case, where nothing else is wrong; the Doppler noise (0.1 m/s on 60 detections a scan,
+// about 0.003 rad a scan, 0.01 deg over ~250 groups) and 20% outliers (movers off by 1-4 m/s)
+// stay inside it. Off (the default), nothing is estimated; one radar alone, nothing either (a
+// turned mount and a yaw rate look alike).
+TEST(Pipeline, MountYawOfAVehiclesRadarsIsFoundWithoutGroundTruth) {
+  const double deg = M_PI / 180.0;
+  EstimatorOptions opt = EstimatorOptions::vehicle();
+  ASSERT_TRUE(opt.calibrate_mount_yaw);
+  for (const auto& [sd, outliers, bound] : {std::tuple{0.0, 0.0, 0.07}, {0.1, 0.0, 0.07}, {0.1, 0.2, 0.07}}) {
+    const CarRun car = make_car(sd, outliers, 3);
+    const auto found = run_car(car, opt);
+    ASSERT_EQ(found.size(), 3u);
+    for (std::size_t k = 0; k < 3; ++k) {
+      std::printf("[ metric ] mount yaw, Doppler sd %.2f, %.0f%% outliers, %s: found %+.4f +- %.4f deg, true %+.4f deg\n",
+                  sd, 100 * outliers, found[k].radar.c_str(), found[k].yaw / deg, found[k].sigma / deg, car.yaw_error[k] / deg);
+      EXPECT_TRUE(found[k].applied);
+      EXPECT_NEAR(found[k].yaw / deg, car.yaw_error[k] / deg, bound) << found[k].radar << " sd " << sd;
+    }
+  }
+  const CarRun car = make_car(0.1, 0.0, 4);
+  EstimatorOptions off;
+  EXPECT_TRUE(run_car(car, off).empty());
+  CarRun alone = car;
+  alone.stated.resize(1);
+  alone.scans.erase(std::remove_if(alone.scans.begin(), alone.scans.end(), [](const RadarScan& s) { return s.radar != 0; }),
+                    alone.scans.end());
+  const auto single = run_car(alone, opt);
+  ASSERT_EQ(single.size(), 1u);
+  EXPECT_FALSE(single[0].applied);
+  EXPECT_TRUE(std::isnan(single[0].yaw));
 }

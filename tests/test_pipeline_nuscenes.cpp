@@ -108,8 +108,17 @@ TEST(PipelineNuscenes, FiveRadarsGiveVelocityAndYawRate) {
   for (const auto& n : r.summary.doppler_noise) std::printf("[ metric ]   %s: Doppler noise found %.3f m/s\n", n.radar.c_str(), n.doppler);
   EXPECT_LE(median(ev), 0.10);
   EXPECT_LE(median(ew), 0.02);
-  // Without the gt: how far each radar's own velocity is from what the joint twist predicts at
-  // its mount, relative to speed. Speed-proportional errors (Doppler scale, mount yaw) show here.
+  for (const auto& y : r.summary.mount_yaw) {
+    std::printf("[ metric ]   %s: mount yaw found %+.2f +- %.2f deg\n", y.radar.c_str(), y.yaw * 180 / M_PI, y.sigma * 180 / M_PI);
+    EXPECT_TRUE(y.applied) << y.radar;
+  }
+  // Without the gt and without the mount calibration: how far each radar's own velocity is from
+  // what the joint twist predicts at its stated mount, relative to speed. Speed-proportional
+  // errors (Doppler scale, mount yaw) show here; the vehicle preset's radar_velocity_error (2%)
+  // rests on these numbers (0.5-2.3%).
+  EstimatorOptions plain_opt = opt;
+  plain_opt.calibrate_mount_yaw = false;
+  const RadarRun plain = run(rec, {}, plain_opt);
   for (std::size_t k = 0; k < rec.info.radars.size(); ++k) {
     const auto& rc = rec.info.radars[k];
     Vec3 t = rc.T_B_S.t;
@@ -119,8 +128,8 @@ TEST(PipelineNuscenes, FiveRadarsGiveVelocityAndYawRate) {
     std::vector<double> rel;
     for (const auto& scan : rec.scans) {
       if (scan.radar != static_cast<int>(k)) continue;
-      auto it = std::lower_bound(r.twist.begin(), r.twist.end(), scan.t, [](const TwistEstimate& e, TimeNs tt) { return e.t < tt; });
-      if (it == r.twist.end() || it->t - scan.t > 5'000'000) continue;
+      auto it = std::lower_bound(plain.twist.begin(), plain.twist.end(), scan.t, [](const TwistEstimate& e, TimeNs tt) { return e.t < tt; });
+      if (it == plain.twist.end() || it->t - scan.t > 5'000'000) continue;
       RadarCalibration unk = rc;
       const auto fe = estimate_radar_velocity(scan, unk, {}, 7);
       if (!fe.ok) continue;

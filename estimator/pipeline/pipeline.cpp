@@ -44,6 +44,22 @@ class Progress {
 
 }  // namespace
 
+namespace {
+
+const io::Fields<MountYawOptions>& mount_yaw_fields() {
+  using M = MountYawOptions;
+  static const io::Fields<M> f = io::Fields<M>()
+      .time("group_window_ns", &M::group_window_ns, "scans of other radars at most this older join a group", io::gt(0))
+      .value("group_sigma", &M::group_sigma, "m/s", "a group's timing and model error per axis", io::gt(0))
+      .value("gate", &M::gate, "", "a scan beyond this whitened residual leaves its group", io::gt(0))
+      .value("min_speed", &M::min_speed, "m/s", "slower groups are not used", io::ge(0))
+      .value("max_groups", &M::max_groups, "", "newest groups kept (bounded memory and time)", io::ge(1))
+      .value("solve_every", &M::solve_every, "", "groups between two solves", io::ge(1));
+  return f;
+}
+
+}  // namespace
+
 const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
   using S = EstimatorOptions;
   static const io::Fields<S> pipeline = io::Fields<S>()
@@ -57,7 +73,7 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
              "radar velocity error relative to speed, added to the covariance", io::ge(0))
       .value("calibrate_mount_yaw", &S::calibrate_mount_yaw, "",
              "road vehicle: estimate and apply each level 2-D radar's mount yaw (no side slip at B)")
-      .value("mount_yaw_min_scans", &S::mount_yaw_min_scans, "", "scans of a radar before its yaw is applied", io::ge(1))
+      .value("mount_yaw_sigma_max", &S::mount_yaw_sigma_max, "rad", "a mount's yaw is applied once its sigma is below", io::gt(0))
       .value("radar_only_angular_prior", &S::radar_only_angular_prior, "rad/s",
              "without a camera: prior sigma of w_B at every knot (0: off)", io::ge(0))
       .value("event_chunk", &S::event_chunk, "", "events read per chunk (bounds memory)", io::ge(1))
@@ -68,6 +84,7 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .section("radar", &S::radar, RadarEgoOptions::fields(), "radar front-end (per scan)")
       .section("events", &S::events, EventFrontEndOptions::fields(), "event front-end")
       .section("smoother", &S::smoother, SmootherOptions::fields(), "continuous-time fixed-lag smoother")
+      .section("mount_yaw", &S::mount_yaw, mount_yaw_fields(), "radar mount yaw calibration (pipeline.calibrate_mount_yaw)")
       .preset("preset", {{"agile", &S::agile}, {"vehicle", &S::vehicle}});
   return f;
 }
@@ -100,7 +117,8 @@ void EstimatorSummary::print(std::ostream& os) const {
   os << "  twist samples: " << twist_samples << "\n";
   for (const auto& y : mount_yaw)
     os << "  radar " << y.radar << ": mount yaw error found " << std::setprecision(3) << y.yaw * 180.0 / M_PI
-       << " deg (median of " << y.scans << " scans; " << (y.applied ? "applied" : "too few to apply") << ")\n";
+       << " deg +- " << y.sigma * 180.0 / M_PI << " deg (" << (y.applied ? "applied" : "not determined well enough to apply")
+       << ")\n";
   for (const auto& o : time_offsets)
     os << "  " << o.sensor << ": clock offset estimated " << std::setprecision(4) << 1e-6 * o.offset_ns << " ms +- "
        << 1e-6 * o.sigma_ns << " ms\n";

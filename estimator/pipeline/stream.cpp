@@ -1,6 +1,5 @@
 // Pipeline: the estimator as a stream (see pipeline.h for the order and batch contract).
 #include <Eigen/SVD>
-#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -38,12 +37,6 @@ void check_scan(const RadarScan& s, std::size_t radars) {
       throw InputError("radar scan", at_ns(s.t), "detection " + std::to_string(i) + " is not finite (NaN or inf)");
     }
   }
-}
-
-double median_of(std::vector<double> x) {
-  const auto mid = x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2);
-  std::nth_element(x.begin(), mid, x.end());
-  return *mid;
 }
 
 // A 2-D radar whose plane is level in B (its z within 5 deg of B's): radar only, its mounting
@@ -103,6 +96,7 @@ Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::ve
   }
   tight_ = smoother_ && options_.smoother.tightly_coupled;
   if (smoother_ && !efe_) w_observed_ = radar_observed_rotation(radars_);
+  if (options_.calibrate_mount_yaw) mount_yaw_.emplace(radars_, options_.mount_yaw);
   cam_offset_ = camera_ ? camera_->time_offset_ns : 0;
   efe_period_ = s_to_ns(1.0 / std::max(options_.events.output_rate_hz, 1.0));
   last_scan_t_.assign(radars_.size(), std::numeric_limits<TimeNs>::min());
@@ -205,7 +199,7 @@ void Pipeline::feed_scan(const RadarScan& scan) {
   // A radar of unknown noise: its scans are gated with the scale its earlier scans showed (the
   // first one finds its own), and weighted with the scale that includes this scan.
   DopplerNoiseTracker& noise = noise_[k];
-  if (noise_unknown_[k] && noise.has_estimate()) rc.noise.doppler = noise.sigma();
+  if (noise_unknown_[k] && noise.has_estimate()) rc.noise.doppler = std::max(noise.sigma(), options_.min_doppler_sigma);
   // Scan k (in feed order) draws its RANSAC samples from seed + k.
   RadarEgoResult r = options_.radar_plain_lsq
                          ? estimate_radar_velocity_lsq(scan, rc, options_.radar)
@@ -221,11 +215,12 @@ void Pipeline::feed_scan(const RadarScan& scan) {
   ++sum_.scans;
   if (r.ok) {
     ++sum_.scans_ok;
-    if (options_.calibrate_mount_yaw && level_2d(rc)) {
-      calibrate_yaw(k, r);
-      const auto& ys = yaw_samples_[k];
-      if (static_cast<int>(ys.size()) >= options_.mount_yaw_min_scans)
-        rc.T_B_S.q = rc.T_B_S.q * Quat(Eigen::AngleAxisd(median_of(ys), Vec3::UnitZ()));
+    if (mount_yaw_) {
+      // A road vehicle's radars: their mounts' yaw found from each other (mount_yaw.h), applied
+      // once determined well enough.
+      mount_yaw_->add(k, scan_t, r.v_S.head<2>(), r.cov.topLeftCorner<2, 2>());
+      if (mount_yaw_->sigma(k) <= options_.mount_yaw_sigma_max)
+        rc.T_B_S.q = rc.T_B_S.q * Quat(Eigen::AngleAxisd(mount_yaw_->yaw(k), Vec3::UnitZ()));
     }
     // Radar only, a 2-D radar level in B: its mounting height is the one lever arm through
     // which roll and pitch rates move it in its plane, far too short against the extrinsics'
@@ -254,31 +249,6 @@ void Pipeline::feed_scan(const RadarScan& scan) {
     sum_.last_scan_refusal = r.reason;
   }
   drain_smoother(false);
-}
-
-// Mount yaw of a level 2-D radar on a road vehicle. A mount turned by d about z from its stated
-// pose (R_true = R_stated Rz(d)) rotates what the radar measures, v_S = Rz(-d) R_stated^T u, but
-// not its length. u, the velocity of the mount, comes from the smoother's newest twist under the
-// vehicle's no-slip condition: B's origin (the rear axle) moves along B's x axis, u = (s, 0, 0)
-// + w x t with s = +-|v_B,xy| (a yaw error turns v_B, not its speed) and w = (0, 0, w_z). So
-// d = -angle(R_stated^T u -> v_S), one sample per scan above 1 m/s; the median of a radar's
-// samples is its estimate (robust to scans that locked onto a moving object).
-void Pipeline::calibrate_yaw(std::size_t k, const RadarEgoResult& r) {
-  if (yaw_samples_.size() != radars_.size()) yaw_samples_.resize(radars_.size());
-  // One radar alone cannot tell a turned mount from a yaw rate: w_z must be measured (by other
-  // radars' lever arms or by the camera).
-  if (!smoother_ || !smoother_->has_estimate() || (!efe_ && !w_observed_[2])) return;
-  const TwistEstimate e = smoother_->estimate_at(smoother_->query_end_ns());
-  if (!e.v.head<2>().allFinite()) return;
-  const double s = std::copysign(e.v.head<2>().norm(), e.v.x());
-  const double wz = std::isfinite(e.w.z()) ? e.w.z() : 0.0;
-  Vec3 t = radars_[k].T_B_S.t;
-  t.z() = 0.0;
-  const Vec3 u = Vec3(s, 0.0, 0.0) + Vec3(0.0, 0.0, wz).cross(t);
-  const Vec3 pred = radars_[k].T_B_S.R().transpose() * u;
-  const Eigen::Vector2d a = pred.head<2>(), b = r.v_S.head<2>();
-  if (a.norm() < 1.0 || !b.allFinite()) return;
-  yaw_samples_[k].push_back(-std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)));
 }
 
 // The angular rate for a scan's lever arm in front_linear, and its covariance: with a camera
@@ -414,11 +384,10 @@ TimeNs Pipeline::query_end_ns() const {
 EstimatorSummary Pipeline::summary() const {
   EstimatorSummary s = sum_;
   s.mount_yaw.clear();
-  for (std::size_t k = 0; k < yaw_samples_.size(); ++k) {
-    const auto& ys = yaw_samples_[k];
-    if (ys.empty()) continue;
-    s.mount_yaw.push_back({radars_[k].name, median_of(ys), static_cast<int>(ys.size()),
-                           static_cast<int>(ys.size()) >= options_.mount_yaw_min_scans});
+  for (std::size_t k = 0; mount_yaw_ && k < radars_.size(); ++k) {
+    if (!level_2d(radars_[k])) continue;
+    const double sd = mount_yaw_->sigma(k);
+    s.mount_yaw.push_back({radars_[k].name, mount_yaw_->yaw(k), sd, sd <= options_.mount_yaw_sigma_max});
   }
   s.doppler_noise.clear();
   for (std::size_t k = 0; k < radars_.size(); ++k)

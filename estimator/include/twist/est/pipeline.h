@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
@@ -21,6 +22,7 @@
 
 #include "twist/calibration.h"
 #include "twist/est/event_frontend.h"
+#include "twist/est/mount_yaw.h"
 #include "twist/est/radar_ego.h"
 #include "twist/est/smoother.h"
 #include "twist/frames.h"
@@ -46,10 +48,11 @@ struct EstimatorOptions {
                                     // that persists over scans (Doppler scale, mount yaw): added to
                                     // the covariances of front_linear and of the twist's v; 0 for
                                     // simulated radars, whose model is exact
-  bool calibrate_mount_yaw = false; // road vehicle: estimate each level 2-D radar's mount yaw error
-                                    // against B's x axis as the direction of travel (no side slip
-                                    // at B's origin, the rear axle), and apply it once it settles
-  int mount_yaw_min_scans = 40;     // scans of a radar (above 1 m/s) before its yaw is applied
+  bool calibrate_mount_yaw = false; // road vehicle: find each level 2-D radar's mount yaw from the
+                                    // other radars and the no-slip rear axle (B's origin), and apply
+                                    // it once determined (twist/est/mount_yaw.h); needs 2+ radars
+  double mount_yaw_sigma_max = 0.1 * M_PI / 180.0;  // rad; a yaw is applied once its sigma is below
+  MountYawOptions mount_yaw;        // its grouping and gates
   double radar_only_angular_prior = 0.5;  // rad/s; without a camera, w_B ~ N(0, this^2) over each
                                     // second (one radar cannot tell v_B from w_B through its lever
                                     // arm); 0: off
@@ -80,7 +83,8 @@ struct EstimatorOptions {
   //            five ARS408s of that scene disagree with their joint twist by 0.5-2.3% of speed
   //            per axis (robust rms; mount yaw and Doppler scale). B is at the rear axle (ISO
   //            8855, nuScenes), which does not slip sideways: calibrate_mount_yaw finds each radar's
-  //            mount yaw against it (on scene-0061: -0.3 to +1.6 deg; v_B median 0.082 -> 0.050).
+  //            mount yaw from the radars and it (on scene-0061: -1.1 to +1.0 deg; 5 radars' v_B
+  //            median error 0.082 -> 0.034 m/s).
   static EstimatorOptions agile() { return {}; }
   static EstimatorOptions vehicle();
   void print(std::ostream& os) const;  // the full configuration with comments, read back the same
@@ -105,8 +109,8 @@ struct EstimatorSummary {
   std::vector<FoundOffset> time_offsets;        // clock offsets the smoother estimated
   struct FoundYaw {
     std::string radar;
-    double yaw = 0;      // rad: the mount's yaw error found (true = stated * Rz(yaw))
-    int scans = 0;       // it rests on
+    double yaw = 0;      // rad: the mount's yaw error found (true = stated * Rz(yaw)); NaN: none
+    double sigma = 0;    // rad, its 1-sigma
     bool applied = false;
   };
   std::vector<FoundYaw> mount_yaw;              // calibrate_mount_yaw: per level 2-D radar
@@ -197,7 +201,7 @@ class Pipeline {
   TwistEstimate output_sample(TwistEstimate e) const;
   void add_velocity_error(const Vec3& v, Mat3& cov) const;
   void lever_arm_rate(Vec3& w, Mat3& Sw) const;
-  void calibrate_yaw(std::size_t radar, const RadarEgoResult& r);
+
 
   EstimatorOptions options_;
   std::vector<RadarCalibration> radars_;  // Doppler noise floored at min_doppler_sigma
@@ -222,7 +226,7 @@ class Pipeline {
   std::vector<DopplerNoiseTracker> noise_;  // per radar: its Doppler noise found so far
   TimeNs next_prior_t_ = std::numeric_limits<TimeNs>::min();  // radar only: the next knot's w prior
   std::array<bool, 3> w_observed_{true, true, true};  // radar only: what the lever arms determine
-  std::vector<std::vector<double>> yaw_samples_;  // calibrate_mount_yaw: per radar, per scan (rad)
+  std::optional<MountYawCalibrator> mount_yaw_;  // calibrate_mount_yaw
   std::optional<TimeNs> last_imu_t_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
   std::vector<TwistEstimate> twist_;
