@@ -191,7 +191,9 @@ TEST(IoNuscenes, SharedSceneReadsWhole) {
   std::vector<int> per(5, 0);
   for (std::size_t i = 0; i < rec.scans.size(); ++i) {
     ++per[static_cast<std::size_t>(rec.scans[i].radar)];
-    if (i) EXPECT_LE(rec.scans[i - 1].t, rec.scans[i].t);
+    if (i > 0) {
+      EXPECT_LE(rec.scans[i - 1].t, rec.scans[i].t);
+    }
   }
   for (int n : per) {
     EXPECT_GE(n, 240);

@@ -39,12 +39,6 @@ void check_scan(const RadarScan& s, std::size_t radars) {
   }
 }
 
-// A 2-D radar whose plane is level in B (its z within 5 deg of B's): radar only, its mounting
-// height is dropped from the lever arm (see feed_scan).
-bool level_2d(const RadarCalibration& r) {
-  return r.dims == 2 && std::abs(r.T_B_S.R()(2, 2)) > std::cos(5.0 * M_PI / 180.0);
-}
-
 // Radar only: the components of w_B that the radars' lever arms determine at one instant. Each
 // radar k observes rows of v_Sk = R_k^T v_B - R_k^T [t_k]x w_B (x, y of a 2-D radar, whose
 // mounting height is dropped when it is level, as feed_scan does); w_i is determined when e_i

@@ -22,11 +22,14 @@ Eigen::Matrix2d rot(double a) {
 
 }  // namespace
 
+bool level_2d(const RadarCalibration& r) {
+  return r.dims == 2 && std::abs(r.T_B_S.R()(2, 2)) > std::cos(5.0 * M_PI / 180.0);
+}
+
 MountYawCalibrator::MountYawCalibrator(std::vector<RadarCalibration> radars, const MountYawOptions& opt)
     : radars_(std::move(radars)), opt_(opt) {
   const std::size_t K = radars_.size();
-  for (const auto& r : radars_)
-    level_.push_back(r.dims == 2 && std::abs(r.T_B_S.R()(2, 2)) > std::cos(5.0 * M_PI / 180.0));
+  for (const auto& r : radars_) level_.push_back(level_2d(r));
   latest_.resize(K);
   yaw_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(K));
   sigma_ = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(K), nan());

@@ -25,6 +25,10 @@
 
 namespace twist::est {
 
+// A 2-D radar whose plane is level in B (its z axis within 5 deg of B's): the radars a road
+// vehicle's yaw calibration and the radar-only planar model take.
+bool level_2d(const RadarCalibration& radar);
+
 struct MountYawOptions {
   TimeNs group_window_ns = 60'000'000;  // scans of other radars at most this older join a group
   double group_sigma = 0.05;            // m/s, per axis: the group's timing (the vehicle moves
