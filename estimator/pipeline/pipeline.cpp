@@ -75,7 +75,7 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
              "road vehicle: estimate and apply each level 2-D radar's mount yaw (no side slip at B)")
       .value("mount_yaw_sigma_max", &S::mount_yaw_sigma_max, "rad", "a mount's yaw is applied once its sigma is below", io::gt(0))
       .value("radar_only_angular_prior", &S::radar_only_angular_prior, "rad/s",
-             "without a camera: prior sigma of w_B at every knot (0: off)", io::ge(0))
+             "without a camera: prior sigma of w_B over each second (0: off)", io::ge(0))
       .value("event_chunk", &S::event_chunk, "", "events read per chunk (bounds memory)", io::ge(1))
       .value("seed", &S::seed, "", "RANSAC seed; scan k uses seed + k")
       .value("progress", &S::progress, "", "progress bar on stderr for long sequences");

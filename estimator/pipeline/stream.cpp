@@ -1,5 +1,6 @@
 // Pipeline: the estimator as a stream (see pipeline.h for the order and batch contract).
 #include <Eigen/SVD>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -89,7 +90,11 @@ Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::ve
       smoother_->set_radar_time_offset(static_cast<int>(r), radars_[r].time_offset_ns);
   }
   tight_ = smoother_ && options_.smoother.tightly_coupled;
-  if (smoother_ && !efe_) w_observed_ = radar_observed_rotation(radars_);
+  if (smoother_ && !efe_) {
+    w_observed_ = radar_observed_rotation(radars_);
+    const bool any3d = std::any_of(radars_.begin(), radars_.end(), [](const RadarCalibration& r) { return r.dims == 3; });
+    prior_w_ = any3d ? Vec3::Zero() : Vec3(nan(), nan(), 0.0);
+  }
   if (options_.calibrate_mount_yaw) mount_yaw_.emplace(radars_, options_.mount_yaw);
   cam_offset_ = camera_ ? camera_->time_offset_ns : 0;
   efe_period_ = s_to_ns(1.0 / std::max(options_.events.output_rate_hz, 1.0));
@@ -281,12 +286,10 @@ void Pipeline::add_angular_prior(TimeNs t) {
   const double sd = options_.radar_only_angular_prior * std::sqrt(1e9 / static_cast<double>(dt));
   const TimeNs first = (t / dt) * dt;
   if (next_prior_t_ < first - options_.smoother.window_knots * dt) next_prior_t_ = first;  // start, or after a gap
-  bool any3d = false;
-  for (const auto& r : radars_) any3d = any3d || r.dims == 3;
   for (; next_prior_t_ <= t; next_prior_t_ += dt) {
     AngularVelocityMeasurement m;
     m.t = next_prior_t_;
-    m.w_C = any3d ? Vec3::Zero() : Vec3(nan(), nan(), 0.0);
+    m.w_C = prior_w_;
     m.cov = Mat3::Identity() * sd * sd;
     if (smoother_->add(m)) ++sum_.angular_priors;
   }

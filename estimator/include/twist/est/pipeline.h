@@ -226,6 +226,7 @@ class Pipeline {
   std::vector<DopplerNoiseTracker> noise_;  // per radar: its Doppler noise found so far
   TimeNs next_prior_t_ = std::numeric_limits<TimeNs>::min();  // radar only: the next knot's w prior
   std::array<bool, 3> w_observed_{true, true, true};  // radar only: what the lever arms determine
+  Vec3 prior_w_ = Vec3::Zero();  // radar only: the prior's w (NaN: a component it leaves out)
   std::optional<MountYawCalibrator> mount_yaw_;  // calibrate_mount_yaw
   std::optional<TimeNs> last_imu_t_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
