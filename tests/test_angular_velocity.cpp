@@ -4,6 +4,7 @@
 // w, v and inverse depths), noise against the reported covariance, 30% outliers, refusals.
 #include <gtest/gtest.h>
 
+#include <numeric>
 #include <random>
 
 #include "fixtures.h"
@@ -282,16 +283,92 @@ TEST(AngularVelocity, EpipolarRouteRejectsOutlyingPatches) {
 }
 
 TEST(AngularVelocity, WarmStartAndPatchOrderDoNotChangeTheAnswer) {
+  // Iterated to convergence (|dw| < 1e-7 rad/s, no relative stop), the fixed point is the same.
   std::mt19937 rng(7);
   const Vec3 w = random_vec(rng, 2.0), v = random_vec(rng, 1.0);
   Scene s = make_scene(rng, w, v, 30, 5, false, 0.01);
-  const auto a = solve_rotation_normal_flow(s.flows, v, AngularSolveOptions());
+  AngularSolveOptions o;
+  o.relative_tolerance = 0.0;
+  o.max_iterations = 200;
+  const auto a = solve_rotation_normal_flow(s.flows, v, o);
   std::shuffle(s.flows.begin(), s.flows.end(), rng);
   const Vec3 init = w + Vec3(0.3, -0.2, 0.1);
-  const auto b = solve_rotation_normal_flow(s.flows.data(), s.flows.size(), v,
-                                            AngularSolveOptions(), &init);
+  const auto b = solve_rotation_normal_flow(s.flows.data(), s.flows.size(), v, o, &init);
   ASSERT_TRUE(a.ok && b.ok);
   EXPECT_LT((a.w - b.w).norm(), 1e-8);
+}
+
+TEST(AngularVelocity, RelativeToleranceKeepsTheAccuracy) {
+  // IRLS converges linearly; polishing w far below its own standard deviation is wasted work.
+  // Stopped once a step is below relative_tolerance standard deviations, the solve stays
+  // consistent with its covariance (30% outliers, as above) and its error against the truth is
+  // that of the solve iterated to 1e-12 rad/s: mean squared Mahalanobis errors within 10%.
+  // (Not "close to the converged w": with the scale re-estimated each iteration, IRLS from other
+  // stopping points can settle up to a sigma apart; against the truth both are as good.)
+  std::mt19937 rng(11);
+  const int T = 100;
+  std::vector<double> q_fast, q_full;
+  int fewer = 0;
+  for (int trial = 0; trial < T; ++trial) {
+    const Vec3 w = random_vec(rng, 2.0);
+    const Vec3 v = trial % 2 ? random_vec(rng, 1.5) : Vec3::Zero();
+    const Scene s = make_scene(rng, w, v, 50, 6, false, 0.02, 0.3);
+    AngularSolveOptions full;
+    full.relative_tolerance = 0.0;
+    full.tolerance = 1e-12;
+    full.max_iterations = 200;
+    const AngularSolveOptions fast;  // relative_tolerance 0.05
+    const auto a = solve_rotation_normal_flow(s.flows, v, full);
+    const auto b = solve_rotation_normal_flow(s.flows, v, fast);
+    ASSERT_TRUE(a.ok && b.ok) << a.reason << b.reason;
+    q_full.push_back(nees(a, w));
+    q_fast.push_back(nees(b, w));
+    fewer += b.iterations < a.iterations;
+  }
+  expect_consistent(q_fast, 4.0, "relative tolerance");
+  const double m_fast = std::accumulate(q_fast.begin(), q_fast.end(), 0.0) / T;
+  const double m_full = std::accumulate(q_full.begin(), q_full.end(), 0.0) / T;
+  EXPECT_LT(m_fast, 1.1 * m_full) << "full " << m_full;
+  EXPECT_GT(fewer, 0.9 * T);
+}
+
+TEST(AngularVelocity, WarmStartSkipsTheSearchOnlyWhileItFits) {
+  // Consecutive solves of a stream: the scene moves on a little (w changes by 0.01 rad/s, the
+  // flows are new), 30% outliers. The previous answer, scoring within ransac_skip_ratio of the
+  // previous solve's score, starts the next solve alone, and the answers stay consistent with
+  // their covariance. The score is a median of 300 rows with a sampling spread of several
+  // percent, so a good warm start fails the 1.1 test now and then (then the search runs):
+  // the skip must still pay, in at least half of the solves (on the 10 s twins: 76%). A warm
+  // start 0.87 rad/s off scores several times worse and the search runs, in at least 90% of
+  // the trials; a start the median cannot tell from a good one is one IRLS recovers from: the
+  // answers with it are consistent too (checked on all trials).
+  std::mt19937 rng(12);
+  const int T = 100;
+  std::vector<double> q_warm, q_bad;
+  int kept = 0, searched = 0;
+  for (int trial = 0; trial < T; ++trial) {
+    const Vec3 w = random_vec(rng, 2.0);
+    const Vec3 v = trial % 2 ? random_vec(rng, 1.5) : Vec3::Zero();
+    const AngularSolveOptions o;
+    const Scene s0 = make_scene(rng, w, v, 50, 6, false, 0.02, 0.3);
+    const auto r0 = solve_rotation_normal_flow(s0.flows, v, o);
+    ASSERT_TRUE(r0.ok && std::isfinite(r0.score)) << r0.reason;
+    const Vec3 w1 = w + Vec3(0.01, -0.005, 0.005);
+    const Scene s1 = make_scene(rng, w1, v, 50, 6, false, 0.02, 0.3);
+    const auto warm = solve_rotation_normal_flow(s1.flows.data(), s1.flows.size(), v, o, &r0.w, r0.score);
+    ASSERT_TRUE(warm.ok);
+    kept += !warm.searched;
+    q_warm.push_back(nees(warm, w1));
+    const Vec3 off = w1 + Vec3(0.5, -0.5, 0.5);
+    const auto bad = solve_rotation_normal_flow(s1.flows.data(), s1.flows.size(), v, o, &off, r0.score);
+    ASSERT_TRUE(bad.ok);
+    searched += bad.searched;
+    q_bad.push_back(nees(bad, w1));
+  }
+  EXPECT_GE(kept, 0.5 * T);
+  EXPECT_GE(searched, 0.9 * T);
+  expect_consistent(q_warm, 4.0, "warm start");
+  expect_consistent(q_bad, 4.0, "bad warm start, searched");
 }
 
 TEST(AngularVelocity, PixelGradientsMoveToNormalisedCoordinates) {

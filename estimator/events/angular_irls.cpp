@@ -59,21 +59,43 @@ struct PatchSums {
   Vec3 y() const { return eliminates() ? Vec3(rb - u * (q / h)) : rb; }
 };
 
+// The hottest loop of a solve (every IRLS iteration sums every patch): scalar accumulators and
+// the 6 distinct entries of the symmetric Hbb.
 PatchSums patch_sums(const Rows& R, int k, const std::vector<double>& W) {
   PatchSums s;
-  s.h = R.prior_h;
-  s.q = R.prior_h * R.prior_m;
+  double h00 = 0, h01 = 0, h02 = 0, h11 = 0, h12 = 0, h22 = 0;
+  double r0 = 0, r1 = 0, r2 = 0, u0 = 0, u1 = 0, u2 = 0;
+  double h = R.prior_h, q = R.prior_h * R.prior_m, hb = 0;
   for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
     const int i = R.groups.order[j];
-    if (W[i] <= 0) continue;
+    const double wi = W[i];
+    if (wi <= 0) continue;
     if (s.first < 0) s.first = i;
-    s.Hbb.noalias() += W[i] * R.b[i] * R.b[i].transpose();
-    s.rb += (W[i] * R.y[i]) * R.b[i];
-    s.h += W[i] * R.a[i] * R.a[i];
-    s.u += (W[i] * R.a[i]) * R.b[i];
-    s.q += W[i] * R.a[i] * R.y[i];
-    s.hb += W[i] * R.b[i].squaredNorm();
+    const double b0 = R.b[i][0], b1 = R.b[i][1], b2 = R.b[i][2];
+    const double wb0 = wi * b0, wb1 = wi * b1, wb2 = wi * b2;
+    h00 += wb0 * b0;
+    h01 += wb0 * b1;
+    h02 += wb0 * b2;
+    h11 += wb1 * b1;
+    h12 += wb1 * b2;
+    h22 += wb2 * b2;
+    const double wy = wi * R.y[i], wa = wi * R.a[i];
+    r0 += wy * b0;
+    r1 += wy * b1;
+    r2 += wy * b2;
+    u0 += wa * b0;
+    u1 += wa * b1;
+    u2 += wa * b2;
+    h += wa * R.a[i];
+    q += wa * R.y[i];
+    hb += wi * (b0 * b0 + b1 * b1 + b2 * b2);
   }
+  s.Hbb << h00, h01, h02, h01, h11, h12, h02, h12, h22;
+  s.rb << r0, r1, r2;
+  s.u << u0, u1, u2;
+  s.h = h;
+  s.q = q;
+  s.hb = hb;
   return s;
 }
 
@@ -171,9 +193,24 @@ double lmeds_score(const Rows& R, const Vec3& w, const std::vector<std::uint8_t>
   return *mid;
 }
 
+// The rows that score a hypothesis: every stride-th in patch order, at most ransac_score_flows.
+std::vector<std::uint8_t> scoring_subset(const Rows& R, const AngularSolveOptions& o) {
+  const std::size_t n = R.size();
+  std::vector<std::uint8_t> subset(n, 0);
+  const std::size_t stride =
+      n > static_cast<std::size_t>(o.ransac_score_flows) ? (n + o.ransac_score_flows - 1) / o.ransac_score_flows : 1;
+  for (std::size_t j = 0; j < n; j += stride) subset[R.groups.order[j]] = 1;
+  return subset;
+}
+
 // Random minimal sets: 3 rows, or (when rho is eliminated) 3 patches of 2 rows each, whose
 // pair (i, j) gives (a_j b_i - a_i b_j)^T w = a_j y_i - a_i y_j free of rho.
-bool ransac_start(const Rows& R, const AngularSolveOptions& o, const Vec3* w_prev, Vec3& w_out) {
+// The warm start w_prev is scored first; when its score is within ransac_skip_ratio of
+// prev_score (the previous solve's own score on its rows), it still fits and the hypotheses
+// are not drawn: a failed warm start scores several times worse (its median row is an outlier).
+bool ransac_start(const Rows& R, const AngularSolveOptions& o, const Vec3* w_prev, double prev_score,
+                  Vec3& w_out, bool& searched) {
+  searched = false;
   const std::size_t n = R.size();
   const int K = R.patches();
   bool any_a = false;
@@ -183,18 +220,16 @@ bool ransac_start(const Rows& R, const AngularSolveOptions& o, const Vec3* w_pre
     if (R.groups.start[k + 1] - R.groups.start[k] >= 2) multi.push_back(k);
   if (any_a && multi.size() < 3) return false;
 
-  std::vector<std::uint8_t> subset(n, 0);
-  const std::size_t stride =
-      n > static_cast<std::size_t>(o.ransac_score_flows) ? (n + o.ransac_score_flows - 1) / o.ransac_score_flows : 1;
-  for (std::size_t j = 0; j < n; j += stride) subset[R.groups.order[j]] = 1;
-
+  const std::vector<std::uint8_t> subset = scoring_subset(R, o);
   std::mt19937 rng(o.seed);
   std::vector<double> scratch;
   double best = std::numeric_limits<double>::infinity();
   if (w_prev && w_prev->allFinite()) {
     best = lmeds_score(R, *w_prev, subset, scratch);
     w_out = *w_prev;
+    if (o.ransac_skip_ratio > 0 && best <= o.ransac_skip_ratio * prev_score) return std::isfinite(best);
   }
+  searched = true;
   for (int h = 0; h < o.ransac_hypotheses; ++h) {
     Mat3 M;
     Vec3 rhs;
@@ -312,10 +347,11 @@ class Irls {
       : R_(R), o_(o), n_(R.size()), K_(R.patches()), c_(o.loss_scale),
         var_(n_), r_(n_), e_(n_), W_(n_), in_(n_, 1), info_(n_, 1) {}
 
-  AngularSolveResult run(const Vec3* w_prev) {
+  AngularSolveResult run(const Vec3* w_prev, double prev_score) {
+    bool searched = false;
     if (o_.ransac_hypotheses > 0 || w_prev) {
       Vec3 w0;
-      if (ransac_start(R_, o_, w_prev, w0)) {
+      if (ransac_start(R_, o_, w_prev, prev_score, w0, searched)) {
         st_.w = w0;
         robust_rho(R_, st_);
         have_ = robust_start_ = true;
@@ -331,7 +367,13 @@ class Irls {
     }
     compute_e();
     studentise();
-    return result(it);
+    AngularSolveResult res = result(it);
+    res.searched = searched;
+    if (o_.ransac_skip_ratio > 0) {
+      std::vector<double> scratch;
+      res.score = lmeds_score(R_, st_.w, scoring_subset(R_, o_), scratch);
+    }
+    return res;
   }
 
  private:
@@ -404,14 +446,18 @@ class Irls {
   bool solve_weighted() {
     Vec3 w_new;
     if (!solve_w(R_, W_, w_new, H_, o_.max_condition)) return false;
-    step_ = (w_new - st_.w).norm();
+    const Vec3 dw = w_new - st_.w;
+    step_ = dw.norm();
+    step_sq_info_ = dw.dot(H_ * dw);
     st_.w = w_new;
     solve_rho(R_, W_, st_);
     return true;
   }
 
   // IRLS: W_i = q_i psi(e_i / s) / (e_i / s) / var_i, Huber first (without a robust start)
-  // when the loss is Cauchy, until |dw| < tolerance. `it` counts the iterations.
+  // when the loss is Cauchy, until |dw| < tolerance or the step is below relative_tolerance
+  // standard deviations of w (IRLS converges linearly: polishing w far below its own noise
+  // took all 20 iterations in most solves). `it` counts the iterations.
   bool iterate(int& it) {
     for (; it < std::max(1, o_.max_iterations); ++it) {
       compute_e();
@@ -423,7 +469,10 @@ class Irls {
       const bool was = have_;
       if (!solve_weighted()) return false;
       have_ = true;
-      if (was && it >= (robust_start_ ? 1 : o_.huber_iterations) && step_ < o_.tolerance) {
+      // The step in standard deviations of w: cov(w) ~ s^2 H^-1, so |dw|_cov = sqrt(dw^T H dw) / s.
+      const bool small = step_ < o_.tolerance ||
+                         step_sq_info_ < o_.relative_tolerance * o_.relative_tolerance * s * s;
+      if (was && it >= (robust_start_ ? 1 : o_.huber_iterations) && small) {
         ++it;
         break;
       }
@@ -501,6 +550,7 @@ class Irls {
   bool have_ = false;          // a state to take the noise model from
   bool robust_start_ = false;  // the LMedS start succeeded
   double step_ = 0;            // |dw| of the last solve
+  double step_sq_info_ = 0;    // dw^T H dw of the last solve
   Mat3 H_ = Mat3::Zero();      // normal matrix of the last solve
   std::vector<double> var_, r_, e_, W_, tmp_;
   std::vector<std::uint8_t> in_, info_;
@@ -508,8 +558,8 @@ class Irls {
 
 }  // namespace
 
-AngularSolveResult irls(const Rows& R, const AngularSolveOptions& o, const Vec3* w_prev) {
-  return Irls(R, o).run(w_prev);
+AngularSolveResult irls(const Rows& R, const AngularSolveOptions& o, const Vec3* w_prev, double prev_score) {
+  return Irls(R, o).run(w_prev, prev_score);
 }
 
 }  // namespace twist::est::detail

@@ -7,6 +7,7 @@
 // twist/est/angular_velocity.h derives.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -56,8 +57,10 @@ struct Rows {
 // A refusal saying why.
 AngularSolveResult refuse(std::string why);
 
-// The robust solve of R: LMedS start (with w_prev as one more candidate), IRLS, inlier refit,
-// sigma0 and the covariance (with the jackknife's design effect when asked).
-AngularSolveResult irls(const Rows& R, const AngularSolveOptions& o, const Vec3* w_prev);
+// The robust solve of R: LMedS start (with w_prev as one more candidate, alone when it scores
+// within ransac_skip_ratio of prev_score), IRLS, inlier refit, sigma0 and the covariance (with
+// the jackknife's design effect when asked).
+AngularSolveResult irls(const Rows& R, const AngularSolveOptions& o, const Vec3* w_prev,
+                        double prev_score = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace twist::est::detail

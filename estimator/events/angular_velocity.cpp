@@ -66,7 +66,7 @@ using namespace detail;
 
 AngularSolveResult solve_rotation_normal_flow(const FlowMeasurement* f, std::size_t n,
                                               const Vec3& v_C, const AngularSolveOptions& o,
-                                              const Vec3* w_init) {
+                                              const Vec3* w_init, double w_init_score) {
   if (!v_C.allFinite()) return refuse("linear velocity is not finite");
   if (n < static_cast<std::size_t>(std::max(o.min_flows, 3))) {
     std::ostringstream s;
@@ -90,7 +90,7 @@ AngularSolveResult solve_rotation_normal_flow(const FlowMeasurement* f, std::siz
       std::vector<FlowMeasurement> sub;
       sub.reserve(keep.size());
       for (int i : keep) sub.push_back(f[i]);
-      AngularSolveResult res = solve_rotation_normal_flow(sub.data(), sub.size(), v_C, o, w_init);
+      AngularSolveResult res = solve_rotation_normal_flow(sub.data(), sub.size(), v_C, o, w_init, w_init_score);
       if (res.ok) {
         std::vector<std::uint8_t> full(n, 0);
         for (std::size_t j = 0; j < keep.size(); ++j) full[keep[j]] = res.inlier[j];
@@ -116,7 +116,7 @@ AngularSolveResult solve_rotation_normal_flow(const FlowMeasurement* f, std::siz
   }
   if (o.inverse_depth_prior_sigma > 0)
     R.prior_h = 1.0 / (o.inverse_depth_prior_sigma * o.inverse_depth_prior_sigma);
-  return irls(R, o, w_init);
+  return irls(R, o, w_init, w_init_score);
 }
 
 AngularSolveResult solve_rotation_epipolar(const FlowMeasurement* f, std::size_t n,

@@ -192,14 +192,22 @@ void EventFrontEnd::solve(std::size_t index) {
     w_C_prev = R_BC_.transpose() * *w_B_;
     w_init = &w_C_prev;
   }
+  // The warm start alone starts the solve while it scores like the previous solve did, with a
+  // full LMedS search at least every ransac_search_every solves (a warm start locked on a wrong
+  // w would score like itself forever).
+  const bool search = ++solves_since_search_ >= opt_.solver.ransac_search_every;
+  const double prev_score = search ? nan() : score_;
   last_ = opt_.route == EventFrontEndOptions::Route::kEpipolar
               ? solve_rotation_epipolar(solve_flows_.data(), solve_flows_.size(), v_C, opt_.solver)
               : solve_rotation_normal_flow(solve_flows_.data(), solve_flows_.size(), v_C,
-                                           opt_.solver, w_init);
+                                           opt_.solver, w_init, prev_score);
+  if (last_.searched) solves_since_search_ = 0;
+  score_ = last_.ok ? last_.score : nan();
   if (!last_.ok) {
     stats_.last_refusal = last_.reason;
     return;
   }
+  if (w_init && !last_.searched) ++stats_.warm_starts_kept;
   ++stats_.estimates;
   VectorEstimate est;
   est.t = t_mid;

@@ -103,21 +103,22 @@ std::optional<NormalFlow> fit_plane_points(const double* dx, const double* dy, c
     std::nth_element(sa, sa + nh / 2, sa + nh);
     std::nth_element(sb, sb + nh / 2, sb + nh);
     const double thr = threshold(o, sa[nh / 2], sb[nh / 2]), thr2 = thr * thr;
-    double best_cost = std::numeric_limits<double>::infinity();
-    double best_a = 0, best_b = 0, best_c = 0;
-    for (int h = 0; h < nh; ++h) {
-      double cost = 0;
-      for (int m = 0; m < n && cost < best_cost; ++m) {
-        const double r = tau[m] - (ha[h] * dx[m] + hb[h] * dy[m] + hc[h]);
-        cost += std::min(r * r, thr2);
-      }
-      if (cost < best_cost) {
-        best_cost = cost;
-        best_a = ha[h];
-        best_b = hb[h];
-        best_c = hc[h];
+    // Costs of all hypotheses at once, point by point: the inner loop over hypotheses has no
+    // branch and vectorises (an early exit per hypothesis did half the work at twice the cost).
+    // The sums run over the points in the same order, so the same hypothesis wins.
+    double cost[kMaxHypotheses];
+    std::fill(cost, cost + nh, 0.0);
+    for (int m = 0; m < n; ++m) {
+      const double x = dx[m], y = dy[m], t = tau[m];
+      for (int h = 0; h < nh; ++h) {
+        const double r = t - (ha[h] * x + hb[h] * y + hc[h]);
+        cost[h] += std::min(r * r, thr2);
       }
     }
+    int best = 0;
+    for (int h = 1; h < nh; ++h)
+      if (cost[h] < cost[best]) best = h;
+    const double best_a = ha[best], best_b = hb[best], best_c = hc[best];
     for (int m = 0; m < n; ++m) {
       const double r = tau[m] - (best_a * dx[m] + best_b * dy[m] + best_c);
       active[m] = std::abs(r) <= thr;

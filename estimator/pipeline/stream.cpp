@@ -389,6 +389,11 @@ EstimatorSummary Pipeline::summary() const {
   s.doppler_noise.clear();
   for (std::size_t k = 0; k < radars_.size(); ++k)
     if (noise_unknown_[k]) s.doppler_noise.push_back({radars_[k].name, noise_[k].sigma(), noise_[k].scans()});
+  if (efe_) {
+    s.fits_attempted = efe_->stats().fits_attempted;
+    s.fits_ok = efe_->stats().fits_ok;
+    s.warm_starts_kept = efe_->stats().warm_starts_kept;
+  }
   if (smoother_) {
     s.smoother = smoother_->stats();
     const SmootherOptions& so = options_.smoother;

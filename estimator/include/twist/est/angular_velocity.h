@@ -40,6 +40,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -75,9 +76,15 @@ struct AngularSolveOptions {
   int huber_iterations = 3;          // convex warm-up iterations (only without a robust start)
   int ransac_hypotheses = 40;        // minimal-set hypotheses of the LMedS start; 0: none
   int ransac_score_flows = 400;      // flows (or patches) scoring each hypothesis, at most
+  double ransac_skip_ratio = 1.1;    // no hypotheses when the warm start scores within this
+                                     // ratio of the previous solve's score; 0: always drawn
+                                     // (1.5 let a drifting start through: hand2 back-end
+                                     // 0.073 -> 0.13 rad/s)
+  int ransac_search_every = 10;      // the front-end asks for the hypotheses at least every N solves
   std::uint32_t seed = 1;            // of the hypothesis sampling (deterministic)
   int max_iterations = 20;           // IRLS iterations in all
   double tolerance = 1e-7;           // stop when |dw| < tolerance (rad/s)
+  double relative_tolerance = 0.05;  // or when |dw| < this many standard deviations of w
   int min_flows = 30;                // fewer flows (or patches, epipolar route): refuse
   double max_condition = 1e8;        // refuse an ill-conditioned normal matrix
   double min_speed = 1e-3;           // epipolar route: refuse when |v| is below (m/s)
@@ -109,14 +116,19 @@ struct AngularSolveResult {
   double sigma0 = 1.0;           // a-posteriori standard deviation of unit weight (inliers)
   double design_effect = 1.0;    // the jackknife's inflation of the covariance (>= 1)
   std::vector<std::uint8_t> inlier;  // per flow (general) or per flow of a used patch (epipolar)
+  double score = std::numeric_limits<double>::quiet_NaN();  // LMedS score of w on its rows (the
+                                                            // next solve's prev score); NaN: off
+  bool searched = false;         // the LMedS hypotheses were drawn (the warm start did not fit)
 };
 
 // (b) The general route: normal flows with one inverse depth per patch, eliminated. v_C is the
 // camera's linear velocity (zero when unknown: rotation only). w_init (optional) seeds the
-// noise model of the first iteration.
+// noise model of the first iteration; with w_init_score (the previous solve's score) it alone
+// starts the IRLS while it scores within ransac_skip_ratio of it (NaN: always draw hypotheses).
 AngularSolveResult solve_rotation_normal_flow(const FlowMeasurement* flows, std::size_t n,
                                               const Vec3& v_C, const AngularSolveOptions& options,
-                                              const Vec3* w_init = nullptr);
+                                              const Vec3* w_init = nullptr,
+                                              double w_init_score = std::numeric_limits<double>::quiet_NaN());
 // (a) The paper's route: full flow per patch and the continuous epipolar constraint.
 AngularSolveResult solve_rotation_epipolar(const FlowMeasurement* flows, std::size_t n,
                                            const Vec3& v_C, const AngularSolveOptions& options);

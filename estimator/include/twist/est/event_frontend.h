@@ -87,6 +87,7 @@ struct EventFrontEndStats {
   std::uint64_t fit_failures[7] = {0, 0, 0, 0, 0, 0, 0};  // by FitStatus
   std::uint64_t slices = 0;           // slices closed with events in them
   std::uint64_t estimates = 0;        // of them, solved
+  std::uint64_t warm_starts_kept = 0;  // of them, started from the warm start alone (no LMedS search)
   std::uint64_t fits_dropped_at_end = 0;  // chosen events the stream ended before fitting
   double covariance_scale = 1.0;      // the consistency scale applied to the latest estimate
   std::string last_refusal;           // the solver's latest reason for refusing a slice
@@ -176,6 +177,8 @@ class EventFrontEnd {
   double lambda_ = 1.0;
   double consistency(const VectorEstimate& now);
   std::optional<Vec3> w_B_;  // latest estimate (lever arm, warm start)
+  double score_ = std::numeric_limits<double>::quiet_NaN();  // its LMedS score (AngularSolveResult::score)
+  int solves_since_search_ = 0;  // solves since the last full LMedS search
   std::optional<std::pair<TimeNs, Vec3>> v_B_;
   AngularSolveResult last_;
   std::vector<VectorEstimate> out_;
