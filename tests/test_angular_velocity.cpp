@@ -337,8 +337,9 @@ TEST(AngularVelocity, WarmStartSkipsTheSearchOnlyWhileItFits) {
   // flows are new), 30% outliers. The previous answer, scoring within ransac_skip_ratio of the
   // previous solve's score, starts the next solve alone, and the answers stay consistent with
   // their covariance. The score is a median of 300 rows with a sampling spread of several
-  // percent, so a good warm start fails the 1.1 test now and then (then the search runs):
-  // the skip must still pay, in at least half of the solves (on the 10 s twins: 76%). A warm
+  // percent; at the default ratio 1.0 a good warm start passes about as often as the new
+  // median falls below the old one, about half the time (the search runs otherwise): at least
+  // 30% (3 binomial standard deviations below 45%; on the 10 s twins: 46%). A warm
   // start 0.87 rad/s off scores several times worse and the search runs, in at least 90% of
   // the trials; a start the median cannot tell from a good one is one IRLS recovers from: the
   // answers with it are consistent too (checked on all trials).
@@ -365,7 +366,7 @@ TEST(AngularVelocity, WarmStartSkipsTheSearchOnlyWhileItFits) {
     searched += bad.searched;
     q_bad.push_back(nees(bad, w1));
   }
-  EXPECT_GE(kept, 0.5 * T);
+  EXPECT_GE(kept, 0.3 * T);
   EXPECT_GE(searched, 0.9 * T);
   expect_consistent(q_warm, 4.0, "warm start");
   expect_consistent(q_bad, 4.0, "bad warm start, searched");
