@@ -76,33 +76,53 @@ std::string cell(double v) {
 const char* kMethods[] = {"radar LS", "radar robust", "TE front (paper)", "TE front (general)", "TE back (loose)",
                           "TE back (tight)"};
 
+// The synthetic twins of the paper's sequences (accuracy and speed share them under OUT/seqs).
+struct Twin {
+  std::string name, scene, profile;
+  std::uint64_t seed;
+};
+std::vector<Twin> twins() {
+  std::vector<Twin> seqs;
+  for (int k = 1; k <= 3; ++k) seqs.push_back({"dji" + std::to_string(k), "urban", "dji", static_cast<std::uint64_t>(k)});
+  for (int k = 1; k <= 3; ++k) seqs.push_back({"hand" + std::to_string(k), "indoor", "hand", static_cast<std::uint64_t>(k)});
+  for (int k = 1; k <= 3; ++k) seqs.push_back({"road" + std::to_string(k), "road", "road", static_cast<std::uint64_t>(k)});
+  return seqs;
+}
+gen::GenOptions twin_options(const Twin& q, double duration) {
+  gen::GenOptions g;
+  g.scene = q.scene;
+  g.profile = q.profile;
+  g.seed = q.seed;
+  g.duration_ns = twist::s_to_ns(duration);
+  g.noise = "realistic";
+  return g;
+}
+// A stress sequence: room scene, profile p at peak rate w (stress and speed share OUT/seqs/p_w).
+gen::GenOptions stress_options(const std::string& p, double w, double duration) {
+  gen::GenOptions g;
+  g.scene = "room";
+  g.profile = p;
+  g.seed = 1;
+  g.duration_ns = twist::s_to_ns(duration);
+  g.peak_rate_rad_s = w;
+  g.noise = "realistic";
+  return g;
+}
+std::string stress_name(const std::string& p, double w) {
+  std::ostringstream name;
+  name << p << "_" << w;
+  return name.str();
+}
+
 int accuracy(const fs::path& out, double duration, bool tight_coupling, bool quiet) {
   fs::create_directories(out / "seqs");
-  struct Seq {
-    std::string name, scene, profile;
-    std::uint64_t seed;
-  };
-  std::vector<Seq> seqs;
-  for (int k = 1; k <= 3; ++k) {
-    seqs.push_back({"dji" + std::to_string(k), "urban", "dji", static_cast<std::uint64_t>(k)});
-  }
-  for (int k = 1; k <= 3; ++k) {
-    seqs.push_back({"hand" + std::to_string(k), "indoor", "hand", static_cast<std::uint64_t>(k)});
-  }
-  for (int k = 1; k <= 3; ++k) {
-    seqs.push_back({"road" + std::to_string(k), "road", "road", static_cast<std::uint64_t>(k)});
-  }
+  const std::vector<Twin> seqs = twins();
   std::map<std::string, std::vector<MethodResult>> table;
   std::ostringstream json;
   json << "{\"machine\": \"" << machine_name() << "\", \"sequences\": {";
   for (std::size_t i = 0; i < seqs.size(); ++i) {
     const auto& q = seqs[i];
-    gen::GenOptions g;
-    g.scene = q.scene;
-    g.profile = q.profile;
-    g.seed = q.seed;
-    g.duration_ns = twist::s_to_ns(duration);
-    g.noise = "realistic";
+    const gen::GenOptions g = twin_options(q, duration);
     const fs::path seq = out / "seqs" / q.name;
     ensure_sequence(g, seq, quiet);
     const auto gt = io::read_groundtruth_csv(seq / "groundtruth.csv");
@@ -208,16 +228,9 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
     const char* methods[] = {"TE front (general)", "TE front (paper)", "TE back (loose)"};
     std::vector<std::vector<double>> ave(3), rel(3);
     for (double w : rates) {
-      gen::GenOptions g;
-      g.scene = "room";
-      g.profile = p;
-      g.seed = 1;
-      g.duration_ns = twist::s_to_ns(duration);
-      g.peak_rate_rad_s = w;
-      g.noise = "realistic";
-      std::ostringstream name;
-      name << p << "_" << w;
-      const fs::path seq = out / "seqs" / name.str();
+      const gen::GenOptions g = stress_options(p, w, duration);
+      const std::string name = stress_name(p, w);
+      const fs::path seq = out / "seqs" / name;
       ensure_sequence(g, seq, quiet);
       const auto gt = io::read_groundtruth_csv(seq / "groundtruth.csv");
       double mean_w = 0;
@@ -225,12 +238,12 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
       mean_w /= std::max<std::size_t>(gt.size(), 1);
       est::EstimatorOptions base;
       base.progress = false;
-      const auto r = run(seq, out / "est" / name.str() / "default", base, gt);
+      const auto r = run(seq, out / "est" / name / "default", base, gt);
       est::EstimatorOptions paper = base;
       paper.events.route = est::EventFrontEndOptions::Route::kEpipolar;
       paper.events.patch_size_px = 10;  // one full flow per patch: the paper's small patches
       paper.run_smoother = false;
-      const auto rp = run(seq, out / "est" / name.str() / "paper", paper, gt);
+      const auto rp = run(seq, out / "est" / name / "paper", paper, gt);
       const double a[3] = {r.front && r.front->ang ? r.front->ang->ave : nan(),
                            rp.front && rp.front->ang ? rp.front->ang->ave : nan(),
                            r.back && r.back->ang ? r.back->ang->ave : nan()};
@@ -238,7 +251,7 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
         ave[m].push_back(a[m]);
         rel[m].push_back(a[m] / mean_w);
       }
-      if (!quiet) std::cout << "  " << name.str() << " done\n";
+      if (!quiet) std::cout << "  " << name << " done\n";
     }
     for (int m = 0; m < 3; ++m) {
       md << "| " << p << " | " << methods[m] << " |";
@@ -278,7 +291,41 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-int speed(const fs::path& out, int repeats, bool quiet) {
+// The estimator's real-time factor (sequence duration / wall time, default options, one
+// thread) on every twin and on the stress sequences at the sweep's highest rate, with the time
+// of each part; the worst sequence first in the summary line.
+void realtime_table(const fs::path& out, double duration, double stress_rate, bool quiet, std::ostream& md) {
+  struct Row {
+    std::string name;
+    est::EstimatorSummary s;
+  };
+  std::vector<std::pair<std::string, gen::GenOptions>> seqs;
+  for (const Twin& q : twins()) seqs.emplace_back(q.name, twin_options(q, duration));
+  for (const char* p : {"flip", "spin", "random"}) seqs.emplace_back(stress_name(p, stress_rate), stress_options(p, stress_rate, 1.0));
+  std::vector<Row> rows;
+  for (const auto& [name, g] : seqs) {
+    const fs::path seq = out / "seqs" / name;
+    ensure_sequence(g, seq, quiet);
+    est::EstimatorOptions o;
+    o.progress = false;
+    rows.push_back({name, est::run_estimator(seq, out / "est" / name / "speed", o)});
+    if (!quiet) std::cout << "  " << name << ": " << cell(rows.back().s.sequence_seconds / rows.back().s.wall_seconds) << "x real time\n";
+  }
+  md << "\n## Real-time factor per sequence\n\nDefault options, one thread; twins " << duration
+     << " s, stress sequences 1 s at " << stress_rate << " rad/s peak.\n\n"
+     << "| sequence | events | wall (s) | real-time factor | events (s) | smoother (s) | radar (s) |\n|---|---|---|---|---|---|---|\n";
+  const Row* worst = nullptr;
+  for (const Row& r : rows) {
+    const double f = r.s.sequence_seconds / r.s.wall_seconds;
+    if (!worst || f < worst->s.sequence_seconds / worst->s.wall_seconds) worst = &r;
+    md << "| " << r.name << " | " << r.s.events << " | " << cell(r.s.wall_seconds) << " | " << cell(f) << "x | "
+       << cell(r.s.events_seconds) << " | " << cell(r.s.smoother_seconds) << " | " << cell(r.s.radar_seconds) << " |\n";
+  }
+  if (worst)
+    md << "\nWorst: " << worst->name << " at " << cell(worst->s.sequence_seconds / worst->s.wall_seconds) << "x real time.\n";
+}
+
+int speed(const fs::path& out, int repeats, bool sequences, double duration, double stress_rate, bool quiet) {
   std::vector<double> fps, rays, radar_us, ev_rate, upd_ms, rtf, gen_rtf;
   for (int k = 0; k < repeats; ++k) {
     gen::GenOptions g;
@@ -313,6 +360,7 @@ int speed(const fs::path& out, int repeats, bool quiet) {
      << "| simulator: frames rendered per second (render + read back) | " << cell(median(fps)) << " |\n"
      << "| simulator: radar rays per second | " << cell(median(rays) / 1e6) << " M |\n"
      << "| simulator: real-time factor of twist-gen | " << cell(median(gen_rtf)) << "x |\n";
+  if (sequences) realtime_table(out, duration, stress_rate, quiet, md);
   fs::create_directories(out);
   std::ofstream(out / "speed.md") << md.str();
   std::cout << md.str();
@@ -430,6 +478,11 @@ int main(int argc, char** argv) {
   auto* sp = app.add_subcommand("speed", "time of every part");
   sp->add_option("--out", out, "output folder")->capture_default_str();
   sp->add_option("--repeats", repeats, "repeats (median)")->capture_default_str();
+  bool no_sequences = false;
+  double speed_duration = 10.0, speed_rate = 40.0;
+  sp->add_flag("--no-sequences", no_sequences, "skip the real-time factor on the twins and stress sequences");
+  sp->add_option("--duration", speed_duration, "seconds per twin (shared with accuracy's under OUT/seqs)")->capture_default_str();
+  sp->add_option("--stress-rate", speed_rate, "peak rate of the stress sequences (rad/s)")->capture_default_str();
   std::string fc_seq, fc_scenes = sim::kDefaultSceneDir, fc_json;
   double fc_seconds = 1.0;
   auto* fc = app.add_subcommand("flowcheck", "the event front-end's normal flows against the scene's true motion field");
@@ -442,7 +495,7 @@ int main(int argc, char** argv) {
   try {
     if (*acc) return accuracy(out, duration, !no_tight, quiet);
     if (*st) return stress(out, stress_duration, rates, quiet);
-    if (*sp) return speed(out, repeats, quiet);
+    if (*sp) return speed(out, repeats, !no_sequences, speed_duration, speed_rate, quiet);
     if (*fc) return flowcheck(fc_seq, fc_scenes, fc_seconds, fc_json);
   } catch (const std::exception& e) {
     std::cerr << "twist-bench: error: " << e.what() << "\n";
