@@ -146,3 +146,63 @@ TEST(Information, RefusesBadInput) {
   const PsdFactor f(MatrixXd::Identity(3, 3), 1e-10);
   EXPECT_THROW(f.solve(VectorXd::Zero(4)), std::invalid_argument);
 }
+
+// A spline window's information: 20 knots of 6 variables, each measurement coupling the 4 knots
+// of its segment (half-bandwidth 23 of 120), scales differing by 10^4 as v and w do.
+MatrixXd banded_window(std::mt19937& rng, int knots, double rank_loss_scale = 1.0) {
+  const int n = 6 * knots;
+  MatrixXd H = MatrixXd::Zero(n, n);
+  for (int seg = 0; seg + 4 <= knots; ++seg) {
+    const MatrixXd J = random_matrix(30, 24, rng);
+    H.block(6 * seg, 6 * seg, 24, 24) += J.transpose() * J;
+  }
+  VectorXd s(n);
+  for (int i = 0; i < n; ++i) s[i] = (i % 6 < 3 ? 1.0 : 100.0) * rank_loss_scale;
+  return s.asDiagonal() * H * s.asDiagonal();
+}
+
+TEST(Information, BandedFactorMatchesTheDenseOne) {
+  // The banded Cholesky is the same factor as the dense one (only the zeros outside the band are
+  // skipped): solves and quadratic forms agree with a dense LDLT to round-off.
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    const MatrixXd H = banded_window(rng, 20);
+    const PsdFactor f(H, 1e-10);
+    ASSERT_TRUE(f.full_rank());
+    EXPECT_EQ(f.half_bandwidth(), 23);
+    const MatrixXd B = random_matrix(120, 6, rng);
+    const MatrixXd X = H.ldlt().solve(B);
+    EXPECT_LT((f.solve_columns(B) - X).norm(), 1e-9 * X.norm());
+    const MatrixXd Q = B.transpose() * X;
+    EXPECT_LT((f.quadratic_form(B) - Q).norm(), 1e-9 * Q.norm());
+    // The marginal of the oldest knot (a leading block: the fast path) equals the general one's
+    // formula, the inverse of the kept covariance block.
+    const VectorXd b = random_matrix(120, 1, rng);
+    const auto m = marginalize(H, b, {0, 1, 2, 3, 4, 5}, 1e-10);
+    const MatrixXd C = H.inverse();
+    const MatrixXd Ckk = C(m.keep, m.keep);
+    EXPECT_LT((m.H - Ckk.inverse()).norm(), 1e-7 * m.H.norm());
+    EXPECT_LT((m.H.ldlt().solve(m.b) - H.ldlt().solve(b)(m.keep)).norm(), 1e-8 * b.norm() * C.norm());
+  }
+}
+
+TEST(Information, BandedRankDeficientFallsBackToThePseudoInverse) {
+  // A banded H with one unobserved direction: the banded factor's tiny pivot sends it to the
+  // eigen-decomposition, which finds the null direction and gives the minimum-norm solution.
+  std::mt19937 rng(12);
+  MatrixXd H = banded_window(rng, 20);
+  VectorXd z = VectorXd::Zero(120);
+  z[60] = 1.0;
+  z[61] = -1.0;  // two variables of one knot that no measurement tells apart
+  z.normalize();
+  const MatrixXd P = MatrixXd::Identity(120, 120) - z * z.transpose();
+  H = P * H * P;  // still banded: rows 60 and 61 couple to the same knots
+  H = 0.5 * (H + H.transpose()).eval();
+  const PsdFactor f(H, 1e-10);
+  EXPECT_EQ(f.rank(), 119);
+  EXPECT_EQ(f.half_bandwidth(), -1);  // the banded factor was tried and refused
+  const VectorXd b = P * random_matrix(120, 1, rng);
+  const VectorXd x = f.solve(b);
+  EXPECT_LT((H * x - b).norm(), 1e-6 * b.norm());
+  EXPECT_FALSE(f.determined(z));
+}

@@ -7,6 +7,74 @@
 
 namespace twist::est {
 
+namespace {
+
+// Half-bandwidth of a symmetric matrix: the largest |i - j| of a non-zero entry.
+int bandwidth_of(const Eigen::MatrixXd& S) {
+  const int n = static_cast<int>(S.rows());
+  int b = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = n - 1; i > j + b; --i)
+      if (S(i, j) != 0.0) {
+        b = i - j;
+        break;
+      }
+  return b;
+}
+
+}  // namespace
+
+// The band of L (stored transposed: U = L^T, U(k, i) = L_ik); false at a non-positive pivot.
+bool PsdFactor::banded_llt(const Eigen::MatrixXd& S, int b) {
+  const int n = static_cast<int>(S.rows());
+  band_L_.setZero(n, n);
+  Eigen::MatrixXd& U = band_L_;
+  for (int j = 0; j < n; ++j) {
+    const int k0 = std::max(0, j - b);
+    double d = S(j, j);
+    for (int k = k0; k < j; ++k) d -= U(k, j) * U(k, j);
+    if (!(d > 0.0)) return false;
+    const double ljj = std::sqrt(d);
+    U(j, j) = ljj;
+    for (int i = j + 1; i <= std::min(n - 1, j + b); ++i) {
+      double v = S(i, j);
+      for (int k = std::max(0, i - b); k < j; ++k) v -= U(k, i) * U(k, j);
+      U(j, i) = v / ljj;
+    }
+  }
+  return true;
+}
+
+void PsdFactor::banded_forward(Eigen::MatrixXd& Y) const {
+  const int n = static_cast<int>(band_L_.rows()), b = band_;
+  const Eigen::MatrixXd& U = band_L_;
+  for (Eigen::Index c = 0; c < Y.cols(); ++c) {
+    double* y = Y.col(c).data();
+    for (int i = 0; i < n; ++i) {
+      const double* u = U.col(i).data();  // row i of L
+      double v = y[i];
+      for (int k = std::max(0, i - b); k < i; ++k) v -= u[k] * y[k];
+      y[i] = v / u[i];
+    }
+  }
+}
+
+void PsdFactor::banded_solve(Eigen::MatrixXd& Y) const {
+  banded_forward(Y);
+  const int n = static_cast<int>(band_L_.rows()), b = band_;
+  const Eigen::MatrixXd& U = band_L_;
+  for (Eigen::Index c = 0; c < Y.cols(); ++c) {
+    double* y = Y.col(c).data();
+    // L^T x = y, column by column of L^T (row i of L): x_i, then its share of the rows above.
+    for (int i = n - 1; i >= 0; --i) {
+      const double* u = U.col(i).data();
+      const double x = y[i] / u[i];
+      y[i] = x;
+      for (int k = std::max(0, i - b); k < i; ++k) y[k] -= u[k] * x;
+    }
+  }
+}
+
 void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   if (H.rows() != H.cols()) throw std::invalid_argument("PsdFactor: H is not square");
   if (!H.allFinite()) throw std::invalid_argument("PsdFactor: H has NaN or infinite entries");
@@ -14,6 +82,7 @@ void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   V_.resize(0, 0);
   inv_lambda_.resize(0);
   null_.resize(n, 0);
+  band_ = -1;
   scale_.resize(n);
   // A diagonal entry at round-off level of the largest one carries no information.
   const double dmax = n ? H.diagonal().cwiseAbs().maxCoeff() : 0.0;
@@ -26,6 +95,18 @@ void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   bool zero_diag = false;
   for (int i = 0; i < n; ++i) zero_diag |= scale_[i] == 0.0;
   if (!zero_diag) {
+    // Banded when that saves at least half of the dense factor's work.
+    const int b = n >= 16 ? bandwidth_of(S) : n;
+    if (4 * b <= n && banded_llt(S, b)) {
+      double min_pivot = 1.0;
+      for (int i = 0; i < n; ++i) min_pivot = std::min(min_pivot, band_L_(i, i) * band_L_(i, i));
+      if (min_pivot > eps) {
+        band_ = b;
+        rank_ = n;
+        return;
+      }
+    }
+    band_L_.resize(0, 0);
     llt_.compute(S);
     // Each squared pivot is the information of one variable given the previous ones (<= 1
     // after scaling): a tiny pivot means a direction that is not observed.
@@ -69,12 +150,28 @@ Eigen::MatrixXd PsdFactor::solve_columns(const Eigen::MatrixXd& B) const {
   if (B.rows() != size()) throw std::invalid_argument("PsdFactor::solve: size mismatch");
   const Eigen::MatrixXd Bs = scale_.asDiagonal() * B;
   Eigen::MatrixXd Ys;
-  if (full_rank()) {
+  if (full_rank() && band_ >= 0) {
+    Ys = Bs;
+    banded_solve(Ys);
+  } else if (full_rank()) {
     Ys = llt_.solve(Bs);
   } else {
     Ys = V_ * (inv_lambda_.asDiagonal() * (V_.transpose() * Bs));
   }
   return scale_.asDiagonal() * Ys;
+}
+
+Eigen::MatrixXd PsdFactor::quadratic_form(const Eigen::MatrixXd& B) const {
+  if (B.rows() != size()) throw std::invalid_argument("PsdFactor::quadratic_form: size mismatch");
+  Eigen::MatrixXd Y = scale_.asDiagonal() * B;
+  if (full_rank() && band_ >= 0) {
+    banded_forward(Y);
+  } else if (full_rank()) {
+    llt_.matrixL().solveInPlace(Y);
+  } else {
+    Y = inv_lambda_.cwiseSqrt().asDiagonal() * (V_.transpose() * Y);
+  }
+  return Y.transpose() * Y;
 }
 
 bool PsdFactor::determined(const Eigen::VectorXd& j, double tol) const {
@@ -110,17 +207,27 @@ Marginal marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
   Marginal m;
   std::vector<int> d;
   for (int i = 0; i < n; ++i) (is_drop[i] ? d : m.keep).push_back(i);
-  const Eigen::MatrixXd Hdd = H(d, d);
-  const Eigen::MatrixXd Hkd = H(m.keep, d);
+  const int nd = static_cast<int>(d.size()), nk = n - nd;
+  // The smoother drops the oldest knot: a leading block, read as blocks (an indexed copy of
+  // the kept block cost more than the Schur complement itself).
+  bool leading = true;
+  for (int i = 0; i < nd && leading; ++i) leading = d[i] == i;
+  const Eigen::MatrixXd Hdd = leading ? Eigen::MatrixXd(H.topLeftCorner(nd, nd)) : Eigen::MatrixXd(H(d, d));
+  const Eigen::MatrixXd Hkd = leading ? Eigen::MatrixXd(H.bottomLeftCorner(nk, nd)) : Eigen::MatrixXd(H(m.keep, d));
   const PsdFactor f(Hdd, eps);
   // X = H_dd^+ [H_dk b_d]
-  Eigen::MatrixXd rhs(d.size(), m.keep.size() + 1);
-  rhs.leftCols(m.keep.size()) = Hkd.transpose();
-  rhs.rightCols(1) = b(d);
+  Eigen::MatrixXd rhs(nd, nk + 1);
+  rhs.leftCols(nk) = Hkd.transpose();
+  rhs.rightCols(1) = leading ? Eigen::VectorXd(b.head(nd)) : Eigen::VectorXd(b(d));
   const Eigen::MatrixXd X = f.solve_columns(rhs);
-  m.H = H(m.keep, m.keep) - Hkd * X.leftCols(m.keep.size());
+  m.H = leading ? Eigen::MatrixXd(H.bottomRightCorner(nk, nk)) : Eigen::MatrixXd(H(m.keep, m.keep));
+  // Only the kept variables that H_kd couples to change (in a banded H, the next few knots).
+  int reach = nk;
+  while (reach > 0 && Hkd.row(reach - 1).isZero(0.0)) --reach;
+  m.H.topLeftCorner(reach, reach).noalias() -= Hkd.topRows(reach) * X.leftCols(reach);
   m.H = 0.5 * (m.H + m.H.transpose()).eval();
-  m.b = b(m.keep) - Hkd * X.rightCols(1);
+  m.b = leading ? Eigen::VectorXd(b.tail(nk)) : Eigen::VectorXd(b(m.keep));
+  m.b.noalias() -= Hkd * X.rightCols(1);
   return m;
 }
 

@@ -241,7 +241,7 @@ struct FixedLagSmoother::Impl {
       e.w[c] = ok[3 + c] ? w[c] : nan();
     }
     if (with_cov && in_factor) {
-      const Mat6 C = Jr.transpose() * factor.solve_columns(Jr);
+      const Mat6 C = factor.quadratic_form(Jr);
       for (int a = 0; a < 6; ++a)
         for (int c = 0; c < 6; ++c) e.cov(a, c) = ok[a] && ok[c] ? 0.5 * (C(a, c) + C(c, a)) : nan();
     }

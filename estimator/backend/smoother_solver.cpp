@@ -28,6 +28,12 @@ Eigen::MatrixXd WindowFactor::solve_columns(const Eigen::MatrixXd& B) const {
   return X;
 }
 
+Eigen::MatrixXd WindowFactor::quadratic_form(const Eigen::MatrixXd& B) const {
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(B.cols(), B.cols());
+  for (std::size_t k = 0; k < groups.size(); ++k) C += factors[k].quadratic_form(B(groups[k], Eigen::all));
+  return C;
+}
+
 bool WindowFactor::determined(const Eigen::VectorXd& j) const {
   for (std::size_t k = 0; k < groups.size(); ++k) {
     const Eigen::VectorXd jg = j(groups[k]);

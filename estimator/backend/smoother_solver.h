@@ -38,6 +38,7 @@ struct WindowFactor {
 
   void compute(const Eigen::MatrixXd& H, int knot_params, double eps);
   Eigen::MatrixXd solve_columns(const Eigen::MatrixXd& B) const;
+  Eigen::MatrixXd quadratic_form(const Eigen::MatrixXd& B) const;  // B^T H^+ B
   bool determined(const Eigen::VectorXd& j) const;
   // Standard deviation of an estimated offset; NaN when it is not in the factor or unobserved.
   double offset_sigma_ns(int clock_id) const;

@@ -15,6 +15,10 @@ namespace twist::est {
 // S = D^-1/2 H D^-1/2 (D = diag H), so that the threshold does not depend on units: a direction
 // is unobserved when its eigenvalue of S is below eps (S has a unit diagonal). Full rank: one
 // Cholesky factor. Otherwise: an eigen-decomposition and the pseudo-inverse.
+// A spline window's information is banded (a measurement couples the 4 knots of its segment):
+// with half-bandwidth b << n the Cholesky factor keeps the band,
+//   L_ij = (S_ij - sum_{k = max(0, i - b)}^{j - 1} L_ik L_jk) / L_jj,   |i - j| <= b,
+// at n b^2 / 2 instead of n^3 / 6 operations, and each solve costs 4 n b instead of 2 n^2.
 class PsdFactor {
  public:
   PsdFactor() = default;
@@ -24,9 +28,13 @@ class PsdFactor {
   int size() const { return static_cast<int>(scale_.size()); }
   int rank() const { return rank_; }
   bool full_rank() const { return rank_ == size(); }
+  int half_bandwidth() const { return band_; }  // of the banded factor in use; -1: dense or eigen
   // Minimum-norm (in the scaled variables) solution of H x = b: x = H^+ b.
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
   Eigen::MatrixXd solve_columns(const Eigen::MatrixXd& B) const;
+  // B^T H^+ B (e.g. a covariance J H^-1 J^T): with H = D^1/2 L L^T D^1/2 it is Y^T Y for
+  // Y = L^-1 D^-1/2 B, one triangular solve instead of two.
+  Eigen::MatrixXd quadratic_form(const Eigen::MatrixXd& B) const;
   // Is the linear function j^T x determined by H (j orthogonal to the null space)?
   // tol is relative to |D^-1/2 j|.
   bool determined(const Eigen::VectorXd& j, double tol = 1e-6) const;
@@ -34,8 +42,15 @@ class PsdFactor {
   Eigen::MatrixXd null_space() const;
 
  private:
+  bool banded_llt(const Eigen::MatrixXd& S, int b);
+  void banded_forward(Eigen::MatrixXd& Y) const;  // Y <- L^-1 Y
+  void banded_solve(Eigen::MatrixXd& Y) const;    // Y <- S^-1 Y
+
   Eigen::VectorXd scale_;        // D^-1/2 (1 where the diagonal is 0)
   Eigen::LLT<Eigen::MatrixXd> llt_;
+  Eigen::MatrixXd band_L_;       // banded Cholesky factor of S, stored transposed (column i
+                                 // holds row i of L: the substitutions read it contiguously)
+  int band_ = -1;                // its half-bandwidth; -1: dense llt_
   Eigen::MatrixXd V_;            // eigenvectors of S kept (rank-deficient case)
   Eigen::VectorXd inv_lambda_;   // their inverse eigenvalues
   Eigen::MatrixXd null_;         // eigenvectors of S with eigenvalue below eps
