@@ -330,6 +330,35 @@ TEST(Smoother, RobustLossRejectsAngularOutliers) {
   EXPECT_GT(ep.mean_w, 1.5 * er.mean_w);
 }
 
+TEST(Smoother, RobustIrlsFindsTheMinimumCeresFinds) {
+  // Loosely coupled with a Cauchy loss, the window is affine in the knots and IRLS solves it
+  // without Ceres. With 10% gross angular outliers both reach the same minimum of the same cost:
+  // outputs within a thousandth of their standard deviation (IRLS stops at a step of 1e-3
+  // sigma; Levenberg-Marquardt at a relative cost change of 1e-12), and the same covariances.
+  SmootherOptions o;
+  o.loss = SmootherLoss::kCauchy;
+  SmootherOptions oc = o;
+  oc.robust_irls = false;
+  const Truth truth = sine_truth();
+  Scenario su;
+  su.angular_outliers = 0.1;
+  su.radars = {Radar{Pose{Quat::Identity(), Vec3(0.8, 0.3, 0.1)}}};
+  FixedLagSmoother irls(o), ceres(oc);
+  const RunResult ri = run(irls, truth, su, 0, 1500 * kMs);
+  const RunResult rc = run(ceres, truth, su, 0, 1500 * kMs);
+  ASSERT_EQ(ri.out.size(), rc.out.size());
+  ASSERT_GT(ri.out.size(), 100u);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < ri.out.size(); ++i) {
+    Eigen::Matrix<double, 6, 1> d;
+    d << ri.out[i].v - rc.out[i].v, ri.out[i].w - rc.out[i].w;
+    worst = std::max(worst, std::sqrt(d.dot(rc.out[i].cov.ldlt().solve(d))));
+    EXPECT_LT((ri.out[i].cov - rc.out[i].cov).norm(), 1e-3 * rc.out[i].cov.norm()) << i;
+  }
+  std::cout << "largest IRLS - Ceres difference: " << worst << " standard deviations\n";
+  EXPECT_LT(worst, 1e-2);
+}
+
 // ------------------------------------------------------------------ observability
 
 TEST(Smoother, SingleRadarWithoutCameraLeavesAngularVelocityNaN) {

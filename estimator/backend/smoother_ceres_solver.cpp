@@ -1,4 +1,5 @@
-// Ceres window solver: clock offsets, tight coupling or a robust loss make the window nonlinear.
+// Ceres window solver: clock offsets, tight coupling or a robust loss make the window nonlinear
+// (a robust loss alone: IRLS without Ceres, see affine_window()).
 //
 // The window keeps its measurements and, at each update, minimises over the active knots x,
 // the estimated offsets delta and the patch inverse depths rho
@@ -19,6 +20,7 @@
 
 #include "smoother_marginaliser.h"
 #include "smoother_solver.h"
+#include "twist/est/information.h"
 #include "twist/est/smoother_costs.h"
 
 namespace twist::est::detail {
@@ -85,7 +87,10 @@ class CeresWindowSolver final : public WindowSolver {
   std::vector<Term> build_terms(bool flush);
   bool offset_observable(int id) const;
   void minimise(ceres::Problem& problem, const std::vector<double*>& free_clocks, bool settled);
-  void window_information(const ceres::Problem& problem, WindowFactor* factor);
+  bool affine_window() const;
+  void minimise_irls();
+  std::unordered_map<const double*, int> window_index(WindowFactor* factor, int* knot_params, int* n) const;
+  void window_information(WindowFactor* factor);
 
   WindowState s_;
   Eigen::Matrix4d S2_;  // sqrt of the smoothness Gram matrix
@@ -313,9 +318,53 @@ void CeresWindowSolver::minimise(ceres::Problem& problem, const std::vector<doub
   s_.stats.solver_iterations += static_cast<long>(summary.iterations.size());
 }
 
-// Information of the whole window at the solution: covariance and observability. Layout: the
-// active knots, then the estimated offsets.
-void CeresWindowSolver::window_information(const ceres::Problem& problem, WindowFactor* factor) {
+// Loosely coupled with every offset held, each residual (radar velocity, angular velocity,
+// smoothness, prior) is affine in the knots and only the robust loss makes the window
+// nonlinear. Then iteratively reweighted least squares solves it: at x, the weights rho'(|r|^2)
+// that linearise() applies give the normal equations H dx = -g of the reweighted problem, and
+// x + dx minimises that. For Huber and Cauchy rho is concave in |r|^2, so each step minimises a
+// majoriser of E and E never rises; the fixed point is the stationary point of E that
+// Levenberg-Marquardt finds, without building a Ceres problem at every update.
+bool CeresWindowSolver::affine_window() const {
+  if (!s_.opt.robust_irls) return false;
+  for (const auto& [id, c] : s_.clocks.all())
+    if (c.active) return false;
+  for (const auto& it : items_)
+    if (it.kind == Kind::kDoppler || it.kind == Kind::kFlow) return false;
+  return true;
+}
+
+// IRLS converges linearly: it stops once a step is a thousandth of a standard deviation
+// (dx^T H dx is its squared length in them), far below anything an output shows.
+void CeresWindowSolver::minimise_irls() {
+  int knot_params = 0, n = 0;
+  const auto index = window_index(nullptr, &knot_params, &n);
+  std::vector<const Term*> all;
+  for (const auto& t : terms_) all.push_back(&t);
+  Knots& K = s_.knots;
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g;
+  for (int it = 0; it < std::max(1, s_.opt.max_iterations); ++it) {
+    linearise(all, index, n, s_.clocks, loss_.get(), &H, &g);
+    const PsdFactor f(H, s_.opt.observability_eps);
+    const Eigen::VectorXd dx = f.solve(-g);
+    if (!dx.allFinite()) break;
+    for (TimeNs k = K.first_active; k <= K.last(); ++k) {
+      const int o = kKnotDim * static_cast<int>(k - K.first_active);
+      for (int c = 0; c < 3; ++c) {
+        K.vk(k)[c] += dx[o + c];
+        K.wk(k)[c] += dx[o + 3 + c];
+      }
+    }
+    ++s_.stats.solver_iterations;
+    if (!(dx.dot(H * dx) > 1e-6)) break;
+  }
+}
+
+// Rows of the active knots (v, w of each) and after them the estimated offsets that a term
+// holds; those rows go into factor->clock_index when a factor is given.
+std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFactor* factor, int* knot_params,
+                                                                     int* n_out) const {
   Knots& K = s_.knots;
   std::unordered_map<const double*, int> index;
   int n = 0;
@@ -324,14 +373,26 @@ void CeresWindowSolver::window_information(const ceres::Problem& problem, Window
     index[K.wk(k)] = n + 3;
     n += kKnotDim;
   }
-  const int knot_params = n;
-  factor->clock_index.clear();
+  *knot_params = n;
+  if (factor) factor->clock_index.clear();
   for (auto& [id, c] : s_.clocks.all()) {
-    if (c.active && problem.HasParameterBlock(&c.offset_s)) {
-      factor->clock_index[id] = n;
-      index[&c.offset_s] = n++;
-    }
+    if (!c.active) continue;
+    bool used = false;  // what Problem::HasParameterBlock said
+    for (const auto& t : terms_)
+      used = used || std::find(t.blocks.begin(), t.blocks.end(), &c.offset_s) != t.blocks.end();
+    if (!used) continue;
+    if (factor) factor->clock_index[id] = n;
+    index[&c.offset_s] = n++;
   }
+  *n_out = n;
+  return index;
+}
+
+// Information of the whole window at the solution: covariance and observability. Layout: the
+// active knots, then the estimated offsets.
+void CeresWindowSolver::window_information(WindowFactor* factor) {
+  int knot_params = 0, n = 0;
+  const auto index = window_index(factor, &knot_params, &n);
   std::vector<const Term*> all;
   for (const auto& t : terms_) all.push_back(&t);
   Eigen::MatrixXd Hw;
@@ -343,6 +404,11 @@ void CeresWindowSolver::window_information(const ceres::Problem& problem, Window
 bool CeresWindowSolver::solve(const SolveMode& mode, WindowFactor* factor) {
   terms_ = build_terms(mode.flush);
   if (terms_.empty()) return false;
+  if (affine_window()) {
+    minimise_irls();
+    window_information(factor);
+    return true;
+  }
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -367,7 +433,7 @@ bool CeresWindowSolver::solve(const SolveMode& mode, WindowFactor* factor) {
     if (c.active) settled = settled && factor->offset_sigma_ns(id) < 0.25 * static_cast<double>(s_.knots.dt);
   }
   minimise(problem, free_clocks, settled);
-  window_information(problem, factor);
+  window_information(factor);
   return true;
 }
 

@@ -37,7 +37,8 @@ const io::Fields<SmootherOptions>& SmootherOptions::fields() {
               "robust loss on the measurement residuals")
       .value("loss_scale", &S::loss_scale, "", "loss knee, in whitened residual units", gt(0))
       .time("max_gap_ns", &S::max_gap_ns, "a longer silence restarts the smoother")
-      .value("max_iterations", &S::max_iterations, "", "Ceres iterations per update", ge(1))
+      .value("robust_irls", &S::robust_irls, "", "robust loss, loose coupling, offsets held: IRLS, not Ceres")
+      .value("max_iterations", &S::max_iterations, "", "Ceres (or IRLS) iterations per update", ge(1))
       .value("function_tolerance", &S::function_tolerance, "", "Ceres relative cost change to stop", in(0, 1, "()"))
       .value("observability_eps", &S::observability_eps, "", "eigenvalue of the scaled information deemed zero", in(0, 1e-2, "()"))
       .rule("max_gap_ns", [](const S& o) { return o.max_gap_ns > 2 * o.knot_spacing_ns; },

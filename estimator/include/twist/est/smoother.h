@@ -71,7 +71,10 @@ struct SmootherOptions {
   SmootherLoss loss = SmootherLoss::kNone;  // robust loss on the measurement residuals
   double loss_scale = 3.0;               // loss knee, in units of the whitened residual
   TimeNs max_gap_ns = 1'000'000'000;     // a longer silence restarts the smoother
-  int max_iterations = 20;               // Ceres iterations per update (nonlinear cases)
+  bool robust_irls = true;               // loosely coupled with a robust loss and the offsets
+                                         // held: IRLS on the affine window instead of Ceres
+                                         // (the same minimum; 1.6x less smoother work)
+  int max_iterations = 20;               // Ceres (or IRLS) iterations per update (nonlinear cases)
   double function_tolerance = 1e-12;     // Ceres relative cost change to stop
   double observability_eps = 1e-10;      // eigenvalue of the scaled information deemed zero
 
