@@ -30,16 +30,18 @@ bool PsdFactor::banded_llt(const Eigen::MatrixXd& S, int b) {
   band_L_.setZero(n, n);
   Eigen::MatrixXd& U = band_L_;
   for (int j = 0; j < n; ++j) {
+    double* uj = U.col(j).data();  // row j of L
     const int k0 = std::max(0, j - b);
     double d = S(j, j);
-    for (int k = k0; k < j; ++k) d -= U(k, j) * U(k, j);
+    for (int k = k0; k < j; ++k) d -= uj[k] * uj[k];
     if (!(d > 0.0)) return false;
     const double ljj = std::sqrt(d);
-    U(j, j) = ljj;
+    uj[j] = ljj;
     for (int i = j + 1; i <= std::min(n - 1, j + b); ++i) {
+      double* ui = U.col(i).data();
       double v = S(i, j);
-      for (int k = std::max(0, i - b); k < j; ++k) v -= U(k, i) * U(k, j);
-      U(j, i) = v / ljj;
+      for (int k = std::max(0, i - b); k < j; ++k) v -= ui[k] * uj[k];
+      ui[j] = v / ljj;
     }
   }
   return true;
@@ -95,28 +97,31 @@ void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   bool zero_diag = false;
   for (int i = 0; i < n; ++i) zero_diag |= scale_[i] == 0.0;
   if (!zero_diag) {
-    // Banded when that saves at least half of the dense factor's work.
+    // Banded when that saves at least half of the dense factor's work. Each squared pivot is
+    // the information of one variable given the previous ones (<= 1 after scaling): a tiny
+    // pivot means a direction that is not observed. The dense factor has the same pivots, so
+    // it is only tried when the banded one was not.
     const int b = n >= 16 ? bandwidth_of(S) : n;
-    if (4 * b <= n && banded_llt(S, b)) {
-      double min_pivot = 1.0;
-      for (int i = 0; i < n; ++i) min_pivot = std::min(min_pivot, band_L_(i, i) * band_L_(i, i));
-      if (min_pivot > eps) {
+    auto min_pivot = [n](auto&& diag) {
+      double m = 1.0;
+      for (int i = 0; i < n; ++i) m = std::min(m, diag(i) * diag(i));
+      return m;
+    };
+    if (4 * b <= n) {
+      if (banded_llt(S, b) && min_pivot([&](int i) { return band_L_(i, i); }) > eps) {
         band_ = b;
         rank_ = n;
         return;
       }
-    }
-    band_L_.resize(0, 0);
-    llt_.compute(S);
-    // Each squared pivot is the information of one variable given the previous ones (<= 1
-    // after scaling): a tiny pivot means a direction that is not observed.
-    if (llt_.info() == Eigen::Success) {
-      const auto L = llt_.matrixLLT();
-      double min_pivot = 1.0;
-      for (int i = 0; i < n; ++i) min_pivot = std::min(min_pivot, L(i, i) * L(i, i));
-      if (min_pivot > eps) {
-        rank_ = n;
-        return;
+      band_L_.resize(0, 0);
+    } else {
+      llt_.compute(S);
+      if (llt_.info() == Eigen::Success) {
+        const auto& L = llt_.matrixLLT();
+        if (min_pivot([&](int i) { return L(i, i); }) > eps) {
+          rank_ = n;
+          return;
+        }
       }
     }
   }

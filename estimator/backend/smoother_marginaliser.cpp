@@ -121,32 +121,40 @@ void linearise(const std::vector<const Term*>& terms,
       r *= w;
       J *= w;
     }
-    const Eigen::MatrixXd JtJ = J.transpose() * J;
-    const Eigen::VectorXd Jtr = J.transpose() * r;
+    // H += J^T J (into the lower triangle, mirrored once at the end) and g += J^T r, as dot
+    // products of J's columns: a term has 3 to 24 rows, where a general matrix product's
+    // temporaries and packing cost more than the arithmetic.
     for (int a = 0; a < cols; ++a) {
       if (idx[a] < 0) continue;
-      g[idx[a]] += Jtr[a];
-      for (int c = 0; c < cols; ++c)
-        if (idx[c] >= 0) Hs(idx[a], idx[c]) += JtJ(a, c);
+      const auto ja = J.col(a);
+      g[idx[a]] += ja.dot(r);
+      for (int c = 0; c <= a; ++c) {
+        if (idx[c] < 0) continue;
+        const double v = ja.dot(J.col(c));
+        Hs(std::max(idx[a], idx[c]), std::min(idx[a], idx[c])) += v;
+      }
     }
     if (!tj.local_block) continue;
     const auto slot = local_slot.emplace(tj.local_block, locals.size());
     if (slot.second) locals.emplace_back();
     Local& L = locals[slot.first->second];
     const int lc = tj.local_col;
-    L.hll += JtJ(lc, lc);
-    L.gl += Jtr[lc];
+    const auto jl = J.col(lc);
+    L.hll += jl.squaredNorm();
+    L.gl += jl.dot(r);
     for (int a = 0; a < cols; ++a) {
       if (idx[a] < 0) continue;
+      const double h = J.col(a).dot(jl);
       auto it = std::find(L.idx.begin(), L.idx.end(), idx[a]);
       if (it == L.idx.end()) {
         L.idx.push_back(idx[a]);
-        L.h.push_back(JtJ(a, lc));
+        L.h.push_back(h);
       } else {
-        L.h[it - L.idx.begin()] += JtJ(a, lc);
+        L.h[it - L.idx.begin()] += h;
       }
     }
   }
+  Hs.triangularView<Eigen::StrictlyUpper>() = Hs.transpose();
   for (const Local& L : locals) {
     if (!(L.hll > 0.0)) continue;  // unobserved depth (v = 0): it couples to nothing either
     for (std::size_t a = 0; a < L.idx.size(); ++a) {
