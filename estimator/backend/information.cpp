@@ -24,22 +24,30 @@ int bandwidth_of(const Eigen::MatrixXd& S) {
 
 }  // namespace
 
-// The band of L (stored transposed: U = L^T, U(k, i) = L_ik); false at a non-positive pivot.
-bool PsdFactor::banded_llt(const Eigen::MatrixXd& S, int b) {
-  const int n = static_cast<int>(S.rows());
-  band_L_.setZero(n, n);
-  Eigen::MatrixXd& U = band_L_;
+// Compact band storage: column i of band_L_ ((b + 1) x n) holds row i of L, L_ik at row
+// k - i + b for k in [i - b, i]: a 20-knot window's factor is 25 KB where a dense one was
+// 140 KB, above glibc's mmap threshold (every factor then cost fresh pages: page faults and
+// memset were half of the smoother's time).
+double PsdFactor::band(int i, int k) const { return band_L_(k - i + band_, i); }
+
+// The band of L for S = D^-1/2 H D^-1/2, read from H; false at a non-positive pivot.
+bool PsdFactor::banded_llt(const Eigen::MatrixXd& H, int b) {
+  const int n = static_cast<int>(H.rows());
+  band_ = b;
+  band_L_.setZero(b + 1, n);
+  double* base = band_L_.data();
+  auto row = [&](int i) { return base + static_cast<std::ptrdiff_t>(i) * (b + 1) + b - i; };  // row(i)[k] = L_ik
   for (int j = 0; j < n; ++j) {
-    double* uj = U.col(j).data();  // row j of L
+    double* uj = row(j);
     const int k0 = std::max(0, j - b);
-    double d = S(j, j);
+    double d = H(j, j) * scale_[j] * scale_[j];
     for (int k = k0; k < j; ++k) d -= uj[k] * uj[k];
     if (!(d > 0.0)) return false;
     const double ljj = std::sqrt(d);
     uj[j] = ljj;
     for (int i = j + 1; i <= std::min(n - 1, j + b); ++i) {
-      double* ui = U.col(i).data();
-      double v = S(i, j);
+      double* ui = row(i);
+      double v = H(i, j) * scale_[i] * scale_[j];
       for (int k = std::max(0, i - b); k < j; ++k) v -= ui[k] * uj[k];
       ui[j] = v / ljj;
     }
@@ -48,12 +56,12 @@ bool PsdFactor::banded_llt(const Eigen::MatrixXd& S, int b) {
 }
 
 void PsdFactor::banded_forward(Eigen::MatrixXd& Y) const {
-  const int n = static_cast<int>(band_L_.rows()), b = band_;
-  const Eigen::MatrixXd& U = band_L_;
+  const int n = static_cast<int>(band_L_.cols()), b = band_;
+  const double* base = band_L_.data();
   for (Eigen::Index c = 0; c < Y.cols(); ++c) {
     double* y = Y.col(c).data();
     for (int i = 0; i < n; ++i) {
-      const double* u = U.col(i).data();  // row i of L
+      const double* u = base + static_cast<std::ptrdiff_t>(i) * (b + 1) + b - i;  // u[k] = L_ik
       double v = y[i];
       for (int k = std::max(0, i - b); k < i; ++k) v -= u[k] * y[k];
       y[i] = v / u[i];
@@ -63,13 +71,13 @@ void PsdFactor::banded_forward(Eigen::MatrixXd& Y) const {
 
 void PsdFactor::banded_solve(Eigen::MatrixXd& Y) const {
   banded_forward(Y);
-  const int n = static_cast<int>(band_L_.rows()), b = band_;
-  const Eigen::MatrixXd& U = band_L_;
+  const int n = static_cast<int>(band_L_.cols()), b = band_;
+  const double* base = band_L_.data();
   for (Eigen::Index c = 0; c < Y.cols(); ++c) {
     double* y = Y.col(c).data();
     // L^T x = y, column by column of L^T (row i of L): x_i, then its share of the rows above.
     for (int i = n - 1; i >= 0; --i) {
-      const double* u = U.col(i).data();
+      const double* u = base + static_cast<std::ptrdiff_t>(i) * (b + 1) + b - i;
       const double x = y[i] / u[i];
       y[i] = x;
       for (int k = std::max(0, i - b); k < i; ++k) y[k] -= u[k] * x;
@@ -93,7 +101,6 @@ void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
     const double d = H(i, i);
     scale_[i] = d > floor && d > 0.0 ? 1.0 / std::sqrt(d) : 0.0;
   }
-  const Eigen::MatrixXd S = scale_.asDiagonal() * H * scale_.asDiagonal();
   bool zero_diag = false;
   for (int i = 0; i < n; ++i) zero_diag |= scale_[i] == 0.0;
   if (!zero_diag) {
@@ -101,21 +108,21 @@ void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
     // the information of one variable given the previous ones (<= 1 after scaling): a tiny
     // pivot means a direction that is not observed. The dense factor has the same pivots, so
     // it is only tried when the banded one was not.
-    const int b = n >= 16 ? bandwidth_of(S) : n;
+    const int b = n >= 16 ? bandwidth_of(H) : n;  // H and S share their zeros
     auto min_pivot = [n](auto&& diag) {
       double m = 1.0;
       for (int i = 0; i < n; ++i) m = std::min(m, diag(i) * diag(i));
       return m;
     };
     if (4 * b <= n) {
-      if (banded_llt(S, b) && min_pivot([&](int i) { return band_L_(i, i); }) > eps) {
-        band_ = b;
+      if (banded_llt(H, b) && min_pivot([&](int i) { return band(i, i); }) > eps) {
         rank_ = n;
         return;
       }
+      band_ = -1;
       band_L_.resize(0, 0);
     } else {
-      llt_.compute(S);
+      llt_.compute(scale_.asDiagonal() * H * scale_.asDiagonal());
       if (llt_.info() == Eigen::Success) {
         const auto& L = llt_.matrixLLT();
         if (min_pivot([&](int i) { return L(i, i); }) > eps) {
@@ -127,7 +134,7 @@ void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   }
   // Rank-deficient: S = V diag(lambda) V^T, pseudo-inverse on lambda > eps. Variables with a
   // zero diagonal are exactly unobserved and get unit columns in the null space.
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(scale_.asDiagonal() * H * scale_.asDiagonal());
   const Eigen::VectorXd& lam = es.eigenvalues();
   int kept = 0;
   for (int i = 0; i < n; ++i) kept += lam[i] > eps ? 1 : 0;

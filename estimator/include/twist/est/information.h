@@ -42,14 +42,15 @@ class PsdFactor {
   Eigen::MatrixXd null_space() const;
 
  private:
-  bool banded_llt(const Eigen::MatrixXd& S, int b);
+  bool banded_llt(const Eigen::MatrixXd& H, int b);
+  double band(int i, int k) const;  // L_ik of the banded factor
   void banded_forward(Eigen::MatrixXd& Y) const;  // Y <- L^-1 Y
   void banded_solve(Eigen::MatrixXd& Y) const;    // Y <- S^-1 Y
 
   Eigen::VectorXd scale_;        // D^-1/2 (1 where the diagonal is 0)
   Eigen::LLT<Eigen::MatrixXd> llt_;
-  Eigen::MatrixXd band_L_;       // banded Cholesky factor of S, stored transposed (column i
-                                 // holds row i of L: the substitutions read it contiguously)
+  Eigen::MatrixXd band_L_;       // banded Cholesky factor of S, (b + 1) x n: column i holds
+                                 // row i of L (the substitutions read it contiguously)
   int band_ = -1;                // its half-bandwidth; -1: dense llt_
   Eigen::MatrixXd V_;            // eigenvectors of S kept (rank-deficient case)
   Eigen::VectorXd inv_lambda_;   // their inverse eigenvalues
