@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "angular_rows.h"
+#include "twist/select.h"
 
 namespace twist::est::detail {
 namespace {
@@ -25,9 +26,7 @@ double robust_weight(Loss loss, double e, double c) {
 // 1.4826 * median |e|: the standard deviation of Gaussian residuals, unmoved by < 50% outliers.
 double mad_scale(std::vector<double>& abs_e) {
   if (abs_e.empty()) return 1.0;
-  auto mid = abs_e.begin() + static_cast<std::ptrdiff_t>(abs_e.size() / 2);
-  std::nth_element(abs_e.begin(), mid, abs_e.end());
-  return std::max(1.4826 * *mid, 1e-12);
+  return std::max(1.4826 * kth_smallest(abs_e.data(), abs_e.size(), abs_e.size() / 2), 1e-12);
 }
 
 // Condition number of a symmetric positive semi-definite 3x3 matrix (inf when singular).
@@ -142,9 +141,7 @@ void robust_rho(const Rows& R, State& st, const std::vector<std::uint8_t>* use =
       if (R.a[i] != 0.0) cand.push_back((R.y[i] - R.b[i].dot(st.w)) / R.a[i]);
     }
     if (!(h > 1e-20 * hb && h > 0) || cand.empty()) continue;
-    auto mid = cand.begin() + static_cast<std::ptrdiff_t>(cand.size() / 2);
-    std::nth_element(cand.begin(), mid, cand.end());
-    st.rho[k] = *mid;
+    st.rho[k] = kth_smallest(cand.data(), cand.size(), cand.size() / 2);
     st.elim[k] = 1;
   }
 }
@@ -188,9 +185,7 @@ double lmeds_score(const Rows& R, const Vec3& w, const std::vector<std::uint8_t>
     }
   }
   if (scratch.empty()) return std::numeric_limits<double>::infinity();
-  auto mid = scratch.begin() + static_cast<std::ptrdiff_t>(scratch.size() / 2);
-  std::nth_element(scratch.begin(), mid, scratch.end());
-  return *mid;
+  return kth_smallest(scratch.data(), scratch.size(), scratch.size() / 2);
 }
 
 // The rows that score a hypothesis: every stride-th in patch order, at most ransac_score_flows.

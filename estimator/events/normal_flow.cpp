@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "twist/select.h"
+
 namespace twist::est {
 
 const char* to_string(FitStatus s) {
@@ -100,9 +102,8 @@ std::optional<NormalFlow> fit_plane_points(const double* dx, const double* dy, c
     double sa[kMaxHypotheses], sb[kMaxHypotheses];
     std::copy(ha, ha + nh, sa);
     std::copy(hb, hb + nh, sb);
-    std::nth_element(sa, sa + nh / 2, sa + nh);
-    std::nth_element(sb, sb + nh / 2, sb + nh);
-    const double thr = threshold(o, sa[nh / 2], sb[nh / 2]), thr2 = thr * thr;
+    const double ma = kth_smallest(sa, nh, nh / 2), mb = kth_smallest(sb, nh, nh / 2);
+    const double thr = threshold(o, ma, mb), thr2 = thr * thr;
     // Costs of all hypotheses at once, point by point: the inner loop over hypotheses has no
     // branch and vectorises (an early exit per hypothesis did half the work at twice the cost).
     // The sums run over the points in the same order, so the same hypothesis wins.
