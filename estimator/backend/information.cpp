@@ -93,6 +93,9 @@ void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   inv_lambda_.resize(0);
   null_.resize(n, 0);
   band_ = -1;
+  // An LLT that never computed holds an indeterminate status, which copying the factor reads
+  // (UBSan: invalid ComputationInfo): keep it computed, on an empty matrix unless used below.
+  llt_.compute(Eigen::MatrixXd(0, 0));
   scale_.resize(n);
   // A diagonal entry at round-off level of the largest one carries no information.
   const double dmax = n ? H.diagonal().cwiseAbs().maxCoeff() : 0.0;
