@@ -20,6 +20,7 @@ option(TWIST_BUILD_TESTS "Build the tests" ON)
 option(TWIST_BUILD_BENCH "Build the benchmarks and evaluation tools" ON)
 option(TWIST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (any error aborts)" OFF)
 option(TWIST_FUZZ "Build the readers' libFuzzer targets only (clang; implies the sanitizers)" OFF)
+option(TWIST_BUILD_ROSBAG "ROS 1 bags in twist-convert, when Debian's librosbag-storage-dev is there" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TwistHelpers)

@@ -25,9 +25,20 @@ twist_module(NAME twist_pipeline DIR ${CMAKE_CURRENT_SOURCE_DIR}/pipeline
 
 add_library(twist::estimator ALIAS twist_pipeline)
 
+# rosbag: ROS 1 bags <-> sequences (io/rosbag/, twist/io/rosbag.h), when rosbag_storage is found
+include(TwistRosbag)
+if(TWIST_HAVE_ROSBAG)
+  twist_module(NAME twist_rosbag DIR ${CMAKE_CURRENT_SOURCE_DIR}/io/rosbag DEPS twist_io)
+  target_link_libraries(twist_rosbag PRIVATE twist_ros1)
+  target_compile_definitions(twist_rosbag PUBLIC TWIST_HAVE_ROSBAG=1)
+endif()
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/twist_estimate.cpp)
   twist_tool(twist-estimate ${CMAKE_CURRENT_SOURCE_DIR}/apps/twist_estimate.cpp twist_pipeline CLI11::CLI11)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/twist_convert.cpp)
   twist_tool(twist-convert ${CMAKE_CURRENT_SOURCE_DIR}/apps/twist_convert.cpp twist_io CLI11::CLI11)
+  if(TWIST_HAVE_ROSBAG)
+    target_link_libraries(twist-convert PRIVATE twist_rosbag)
+  endif()
 endif()

@@ -1,5 +1,6 @@
 // twist-convert: a recording in another layout -> a twist sequence folder (DESIGN section 4).
-// Today's input layout: nuScenes radar exports (twist/io/nuscenes.h).
+// Input layouts: nuScenes radar exports (twist/io/nuscenes.h); ROS 1 bags both ways (X.bag ->
+// sequence, sequence -> X.bag; twist/io/rosbag.h), picked by the .bag extension.
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
@@ -7,6 +8,9 @@
 
 #include "twist/error.h"
 #include "twist/io/nuscenes.h"
+#ifdef TWIST_HAVE_ROSBAG
+#include "twist/io/rosbag.h"
+#endif
 #include "twist/io/sequence.h"
 
 namespace fs = std::filesystem;
@@ -43,12 +47,17 @@ std::string join(const std::vector<int>& v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"twist-convert: a recording in another layout -> a twist sequence folder"};
-  std::string from, to, format = "auto", ambig, valid;
+  CLI::App app{"twist-convert: a recording in another layout -> a twist sequence folder; ROS 1 bags both ways"};
+  std::string from, to, format = "auto", ambig, valid, topics_file;
+  bool radar_float32 = false;
   double doppler_noise = 0.0;
   twist::io::NuscenesOptions nopt;
-  app.add_option("--from", from, "input folder")->required();
-  app.add_option("--to", to, "sequence folder to write (must not exist)")->required();
+  app.add_option("--from", from, "input folder, or X.bag")->required();
+  app.add_option("--to", to, "sequence folder to write, or X.bag (must not exist)")->required();
+  app.add_option("--topics", topics_file, "bags: YAML map of topic names, Doppler field and frames (README)")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--radar-float32", radar_float32,
+               "sequence -> bag: PointCloud2 fields as FLOAT32 (as RViz wants; the round trip is then not exact)");
   app.add_option("--format", format, "input layout: auto or nuscenes")->check(CLI::IsMember({"auto", "nuscenes"}));
   app.add_option("--ambig-states", ambig,
                  "nuscenes: ARS408 ambig_state values to keep, comma-separated, or 'all' (default " +
@@ -61,6 +70,46 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
+    const bool bag_in = fs::path(from).extension() == ".bag", bag_out = fs::path(to).extension() == ".bag";
+    if (bag_in || bag_out) {
+#ifdef TWIST_HAVE_ROSBAG
+      if (bag_in && bag_out) throw twist::InputError(to, "", "both sides are bags: one must be a sequence folder");
+      if (fs::exists(to)) throw twist::InputError(to, "", "already exists (twist-convert writes a new one)");
+      const twist::io::BagTopics topics = topics_file.empty() ? twist::io::BagTopics{} : twist::io::read_bag_topics(topics_file);
+      twist::io::BagSummary s;
+      if (bag_out) {
+        twist::io::BagWriteOptions wopt;
+        wopt.radar_float32 = radar_float32;
+        s = twist::io::write_sequence_to_bag(from, to, topics, wopt);
+      } else {
+        // Written into TO.partial and renamed at the end: a folder named TO is always whole.
+        const fs::path tmp = fs::path(to).string() + ".partial";
+        fs::remove_all(tmp);
+        fs::create_directories(tmp);
+        try {
+          s = twist::io::read_bag_to_sequence(from, tmp, topics);
+        } catch (...) {
+          fs::remove_all(tmp);
+          throw;
+        }
+        fs::rename(tmp, to);
+      }
+      std::cout << "twist-convert: " << from << " -> " << to << ": " << s.events << " events in " << s.event_messages
+                << " messages, " << s.radars << " radars, " << s.scans << " scans, " << s.detections << " detections, "
+                << s.imu << " IMU and " << s.groundtruth << " ground-truth samples"
+                << (bag_in ? (s.sequence_yaml ? "; sequence.yaml from the bag"
+                                              : "; calibration from camera_info and tf_static, times from " +
+                                                    std::to_string(s.time_origin_ns) + " ns (the earliest stamp)")
+                           : "")
+                << "\n";
+      for (const auto& n : s.notes) std::cout << "  " << n << "\n";
+      return 0;
+#else
+      throw twist::InputError(bag_in ? from : to, "", "this twist-convert was built without ROS bag support (install librosbag-storage-dev and rebuild)");
+#endif
+    }
+    if (!topics_file.empty() || radar_float32)
+      throw twist::InputError(topics_file.empty() ? "--radar-float32" : "--topics", "", "only for ROS bags (X.bag)");
     if (!ambig.empty()) nopt.ambig_states = parse_states(ambig, "ambig-states");
     if (!valid.empty()) nopt.valid_states = parse_states(valid, "valid-states");
     if (format == "auto" && !twist::io::is_nuscenes_layout(from))
