@@ -85,3 +85,8 @@ if(TARGET twist-convert AND TARGET twist-eval)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_convert.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/tests/convert_test ${TWIST_SHARED_DATA_DIR})
   set_tests_properties(convert_nuscenes PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+
+# ROS 1 bags in twist-convert (built when rosbag_storage is): tests/rosbag/
+if(TARGET twist_rosbag AND TARGET twist-convert)
+  add_subdirectory(rosbag)
+endif()
