@@ -20,6 +20,10 @@ PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # robustness: mutated inputs (zzuf); the readers' libFuzzer targets (clang and its runtimes)
   zzuf clang libclang-rt-14-dev
+  # ROS 1 bags in twist-convert (rosbag_storage, the standard messages) and the bag tests (ROS's Python)
+  librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libtf2-msgs-dev libstd-msgs-dev
+  python3-rosbag python3-genmsg python3-genpy python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
+  python3-tf2-msgs python3-std-msgs python3-numpy python3-h5py python3-yaml
 )
 
 if [ "${1:-}" = "--list" ]; then
