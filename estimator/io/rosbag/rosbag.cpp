@@ -292,6 +292,14 @@ class BagIn {
   // roscpp's exceptions (a damaged chunk, a message shorter than its type) become InputErrors.
   template <class M, class F>
   void each(const std::string& topic, F f) {
+    each_until<M>(topic, [&f](const M& m, std::size_t i) {
+      f(m, i);
+      return false;
+    });
+  }
+  // The same until f returns true.
+  template <class M, class F>
+  void each_until(const std::string& topic, F f) {
     std::size_t index = 0;
     try {
       rosbag::View view(bag_, rosbag::TopicQuery(topic));
@@ -301,7 +309,7 @@ class BagIn {
           throw InputError(name_, where(topic, index),
                            "message of type " + mi.getDataType() + " [" + mi.getMD5Sum() + "], expected " +
                                ros::message_traits::DataType<M>::value() + " [" + ros::message_traits::MD5Sum<M>::value() + "]");
-        f(*m, index);
+        if (f(*m, index)) return;
         ++index;
       }
     } catch (const InputError&) {
@@ -553,7 +561,6 @@ BagSummary write_sequence_to_bag(const fs::path& seq_dir, const fs::path& bag_pa
     throw InputError("options", "", "events per message and message span must be > 0");
   BagSummary sum;
   BagOut bag(bag_path);
-  const std::string bname = bag.name();
 
   // sequence.yaml's own text: what no standard message holds (noise, offsets, the generator's notes).
   std_msgs::String yaml;
@@ -654,7 +661,6 @@ BagSummary write_sequence_to_bag(const fs::path& seq_dir, const fs::path& bag_pa
       ++sum.groundtruth;
     }
   }
-  (void)bname;
   bag.commit();
   return sum;
 }
@@ -911,25 +917,13 @@ BagSummary read_bag_to_sequence(const fs::path& bag_path, const fs::path& out_di
   if (have_events) {
     // the first message's first event (later ones must not be earlier: checked as they are read)
     auto peek = [&](const auto& m, std::size_t) {
-      if (!first_event && !m.events.empty()) first_event = from_ros(m.events.front().ts, file, topics.events);
+      if (!m.events.empty()) first_event = from_ros(m.events.front().ts, file, topics.events);
+      return first_event.has_value();
     };
-    if (events_type == "dvs_msgs/EventArray") {
-      try {
-        bag.each<rosmsg::dvs_msgs::EventArray>(topics.events, [&](const auto& m, std::size_t k) {
-          peek(m, k);
-          if (first_event) throw std::out_of_range("found");
-        });
-      } catch (const std::out_of_range&) {
-      }
-    } else {
-      try {
-        bag.each<rosmsg::prophesee_event_msgs::EventArray>(topics.events, [&](const auto& m, std::size_t k) {
-          peek(m, k);
-          if (first_event) throw std::out_of_range("found");
-        });
-      } catch (const std::out_of_range&) {
-      }
-    }
+    if (events_type == "dvs_msgs/EventArray")
+      bag.each_until<rosmsg::dvs_msgs::EventArray>(topics.events, peek);
+    else
+      bag.each_until<rosmsg::prophesee_event_msgs::EventArray>(topics.events, peek);
   }
   TimeNs origin = 0, last = 0;
   if (!yaml_text) {
