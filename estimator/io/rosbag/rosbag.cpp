@@ -57,13 +57,15 @@ struct StringListCodec {
 
 // --- times ---------------------------------------------------------------------------------------
 // ROS time is unsigned seconds + nanoseconds: an int64 ns count maps one to one onto it for
-// 0 <= t < 2^32 s.
-ros::Time to_ros(TimeNs t, const std::string& file, const std::string& where) {
+// 0 <= t < 2^32 s. `where_of` makes the error's place, called only on an error (events convert by the million).
+template <class Where>
+ros::Time to_ros(TimeNs t, const std::string& file, Where where_of) {
+  if (t >= 0 && t / kNsPerS <= static_cast<TimeNs>(std::numeric_limits<std::uint32_t>::max()))
+    return ros::Time(static_cast<std::uint32_t>(t / kNsPerS), static_cast<std::uint32_t>(t % kNsPerS));
+  const std::string where = where_of();
   if (t < 0)
     throw InputError(file, where, "time " + std::to_string(t) + " ns is negative: a ROS time is unsigned (seconds since 1970)");
-  if (t / kNsPerS > static_cast<TimeNs>(std::numeric_limits<std::uint32_t>::max()))
-    throw InputError(file, where, "time " + std::to_string(t) + " ns is beyond a ROS time's 32-bit seconds");
-  return ros::Time(static_cast<std::uint32_t>(t / kNsPerS), static_cast<std::uint32_t>(t % kNsPerS));
+  throw InputError(file, where, "time " + std::to_string(t) + " ns is beyond a ROS time's 32-bit seconds");
 }
 // rosbag refuses a record time below ros::TIME_MIN (1 ns): a stamp of 0 is recorded at 1 ns.
 ros::Time record_time(const ros::Time& stamp) { return stamp < ros::TIME_MIN ? ros::TIME_MIN : stamp; }
@@ -196,7 +198,7 @@ sensor_msgs::CameraInfo camera_info_msg(const CameraCalibration& k, const std::s
 sensor_msgs::PointCloud2 cloud_msg(const RadarScan& s, const std::string& frame, std::uint32_t seq, bool f32,
                                    const std::string& file) {
   sensor_msgs::PointCloud2 m;
-  m.header.stamp = to_ros(s.t, file, "radar scan at t_ns " + std::to_string(s.t));
+  m.header.stamp = to_ros(s.t, file, [&] { return "radar scan at t_ns " + std::to_string(s.t); });
   m.header.frame_id = frame;
   m.header.seq = seq;
   const std::uint8_t type = f32 ? sensor_msgs::PointField::FLOAT32 : sensor_msgs::PointField::FLOAT64;
@@ -607,7 +609,7 @@ BagSummary write_sequence_to_bag(const fs::path& seq_dir, const fs::path& bag_pa
         rosmsg::dvs_msgs::Event m;
         m.x = e.x;
         m.y = e.y;
-        m.ts = to_ros(e.t, paths.events.string(), "event " + std::to_string(sum.events));
+        m.ts = to_ros(e.t, paths.events.string(), [&] { return "event " + std::to_string(sum.events); });
         m.polarity = e.p > 0 ? 1 : 0;
         msg.events.push_back(m);
         ++sum.events;
@@ -635,7 +637,7 @@ BagSummary write_sequence_to_bag(const fs::path& seq_dir, const fs::path& bag_pa
     for (const ImuSample& s : read_imu_csv(paths.imu)) {
       sensor_msgs::Imu m;
       m.header.seq = seq++;
-      m.header.stamp = to_ros(s.t, paths.imu.string(), "t_ns " + std::to_string(s.t));
+      m.header.stamp = to_ros(s.t, paths.imu.string(), [&] { return "t_ns " + std::to_string(s.t); });
       m.header.frame_id = topics.body_frame;  // imu.csv is in B
       m.orientation_covariance[0] = -1;       // no orientation (REP 145)
       m.angular_velocity = to_vec3(s.gyro);
@@ -650,7 +652,7 @@ BagSummary write_sequence_to_bag(const fs::path& seq_dir, const fs::path& bag_pa
     for (const GroundTruthSample& g : read_groundtruth_csv(paths.groundtruth)) {
       nav_msgs::Odometry m;
       m.header.seq = seq++;
-      m.header.stamp = to_ros(g.t, paths.groundtruth.string(), "t_ns " + std::to_string(g.t));
+      m.header.stamp = to_ros(g.t, paths.groundtruth.string(), [&] { return "t_ns " + std::to_string(g.t); });
       m.header.frame_id = topics.world_frame;
       m.child_frame_id = topics.body_frame;
       m.pose.pose.position = to_point(g.T_W_B.t);
