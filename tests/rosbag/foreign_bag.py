@@ -234,6 +234,39 @@ run_case("prophesee_pose", True, True, "radial_speed",
          "imu: /imu/data\npose: /mocap/pose\ntwist: /mocap/twist\n"
          "body_frame: base_link\ndoppler_field: radial_speed\nsnr_field: rcs\n")
 
+
+def poses_only():
+    """PoseStamped alone (motion capture): v_B, w_B by central differences, exact for a constant
+    body rate about z and a constant world velocity."""
+    bag_path, out = f"{work}/poses.bag", f"{work}/poses"
+    w, vW = 0.5, np.array([1.0, 2.0, 0.0])
+    with rosbag.Bag(bag_path, "w") as bag:
+        for k in range(11):
+            t = 0.01 * k
+            ps = PoseStamped()
+            ps.header.stamp, ps.header.frame_id = stamp(T0 * 10**9 + 10000000 * k), "world"
+            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = vW * t
+            ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z, ps.pose.orientation.w = quat_z(w * t)
+            bag.write("/optitrack/davis", ps, ps.header.stamp)
+            m = Imu()
+            m.header.stamp, m.header.frame_id = ps.header.stamp, "body"
+            bag.write("/imu", m, ps.header.stamp)
+    with open(f"{work}/poses.yaml", "w") as f:
+        f.write("pose: /optitrack/davis\n")
+    r = subprocess.run([convert, "--from", bag_path, "--to", out, "--topics", f"{work}/poses.yaml"], capture_output=True, text=True)
+    print(r.stdout, r.stderr)
+    check(r.returncode == 0 and "central differences" in r.stdout, f"poses only: exit {r.returncode}")
+    if r.returncode != 0:
+        return
+    _, got = table(f"{out}/groundtruth.csv")
+    vB = np.array([rot(quat_z(w * 0.01 * k)).T @ vW for k in range(11)])
+    check(got.shape == (11, 14), "poses only: 11 samples")
+    check(np.allclose(got[:, 8:11], vB, atol=1e-9) and np.allclose(got[:, 11:14], [0, 0, w], atol=1e-9),
+          "poses only: v_B, w_B by central differences")
+
+
+poses_only()
+
 if failures:
     sys.exit(f"{len(failures)} checks failed")
 shutil.rmtree(work)

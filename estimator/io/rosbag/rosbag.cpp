@@ -499,6 +499,36 @@ RadarScan scan_of(const sensor_msgs::PointCloud2& m, const BagTopics& topics, co
   return s;
 }
 
+Pose pose_of(const geometry_msgs::Pose& m, const std::string& file, const std::string& where) {
+  Pose T;
+  T.q = Quat(m.orientation.w, m.orientation.x, m.orientation.y, m.orientation.z);
+  if (std::abs(T.q.norm() - 1.0) > 1e-3) throw InputError(file, where, "orientation is not a unit quaternion");
+  normalize_if_off(T.q);
+  T.t = from_msg(m.position);
+  return T;
+}
+
+// Ground truth from poses alone: v_W = dp/dt and w_B = log(R_a^T R_b) / (t_b - t_a) over the
+// neighbours a, b of each sample (central; one-sided at the ends), v_B = R_WB^T v_W.
+std::vector<GroundTruthSample> twist_from_poses(const std::map<TimeNs, Pose>& poses) {
+  std::vector<std::pair<TimeNs, Pose>> p(poses.begin(), poses.end());
+  std::vector<GroundTruthSample> gt;
+  if (p.size() < 2) return gt;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const std::size_t a = k == 0 ? 0 : k - 1, b = k + 1 == p.size() ? k : k + 1;
+    const double dt = ns_to_s(p[b].first - p[a].first);
+    GroundTruthSample g;
+    g.t = p[k].first;
+    g.T_W_B = p[k].second;
+    const Vec3 v_W = (p[b].second.t - p[a].second.t) / dt;
+    g.v_B = g.T_W_B.q.conjugate() * v_W;
+    const Eigen::AngleAxisd d(p[a].second.q.conjugate() * p[b].second.q);
+    g.w_B = d.axis() * d.angle() / dt;  // in the frame of a, which is B's to first order
+    gt.push_back(g);
+  }
+  return gt;
+}
+
 Distortion distortion_of(const sensor_msgs::CameraInfo& m, const std::string& file, const std::string& where) {
   Distortion d;
   const bool zero = std::all_of(m.D.begin(), m.D.end(), [](double v) { return v == 0.0; });
@@ -847,36 +877,35 @@ BagSummary read_bag_to_sequence(const fs::path& bag_path, const fs::path& out_di
     std::string world;
     bag.each<geometry_msgs::PoseStamped>(topics.pose, [&](const geometry_msgs::PoseStamped& m, std::size_t k) {
       const std::string where = BagIn::where(topics.pose, k);
-      Pose T;
-      T.q = Quat(m.pose.orientation.w, m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z);
-      if (std::abs(T.q.norm() - 1.0) > 1e-3) throw InputError(file, where, "orientation is not a unit quaternion");
-      normalize_if_off(T.q);
-      T.t = from_msg(m.pose.position);
-      poses[from_ros(m.header.stamp, file, where)] = T;
+      poses[from_ros(m.header.stamp, file, where)] = pose_of(m.pose, file, where);
       world = strip_slash(m.header.frame_id);
     });
-    if (!bag.has(topics.twist))
-      bag.missing(topics.twist, "geometry_msgs/TwistStamped: groundtruth.csv needs v_B and w_B beside the pose of " + topics.pose);
-    bag.expect_type(topics.twist, {"geometry_msgs/TwistStamped"});
-    bag.each<geometry_msgs::TwistStamped>(topics.twist, [&](const geometry_msgs::TwistStamped& m, std::size_t k) {
-      const std::string where = BagIn::where(topics.twist, k);
-      GroundTruthSample g;
-      g.t = from_ros(m.header.stamp, file, where);
-      auto p = poses.find(g.t);
-      if (p == poses.end()) throw InputError(file, where, "no pose on " + topics.pose + " with the same stamp");
-      g.T_W_B = p->second;
-      g.v_B = from_msg(m.twist.linear);
-      g.w_B = from_msg(m.twist.angular);
-      const std::string f = strip_slash(m.header.frame_id);
-      if (!world.empty() && f == world) {  // in W: rotate into B
-        g.v_B = g.T_W_B.q.conjugate() * g.v_B;
-        g.w_B = g.T_W_B.q.conjugate() * g.w_B;
-      } else if (!f.empty() && f != strip_slash(topics.body_frame)) {
-        throw InputError(file, where, "twist in frame '" + f + "': twist expects the body frame '" +
-                                          strip_slash(topics.body_frame) + "' or the pose's frame '" + world + "'");
-      }
-      gt.push_back(g);
-    });
+    if (present("twist", topics.twist, "geometry_msgs/TwistStamped")) {
+      bag.expect_type(topics.twist, {"geometry_msgs/TwistStamped"});
+      bag.each<geometry_msgs::TwistStamped>(topics.twist, [&](const geometry_msgs::TwistStamped& m, std::size_t k) {
+        const std::string where = BagIn::where(topics.twist, k);
+        GroundTruthSample g;
+        g.t = from_ros(m.header.stamp, file, where);
+        auto p = poses.find(g.t);
+        if (p == poses.end()) throw InputError(file, where, "no pose on " + topics.pose + " with the same stamp");
+        g.T_W_B = p->second;
+        g.v_B = from_msg(m.twist.linear);
+        g.w_B = from_msg(m.twist.angular);
+        const std::string f = strip_slash(m.header.frame_id);
+        if (!world.empty() && f == world) {  // in W: rotate into B
+          g.v_B = g.T_W_B.q.conjugate() * g.v_B;
+          g.w_B = g.T_W_B.q.conjugate() * g.w_B;
+        } else if (!f.empty() && f != strip_slash(topics.body_frame)) {
+          throw InputError(file, where, "twist in frame '" + f + "': twist expects the body frame '" +
+                                            strip_slash(topics.body_frame) + "' or the pose's frame '" + world + "'");
+        }
+        gt.push_back(g);
+      });
+    } else {
+      // Poses alone (motion capture, as in the Event Camera Dataset): v_B and w_B by differences.
+      gt = twist_from_poses(poses);
+      sum.notes.push_back(topics.pose + " without " + topics.twist + ": v_B, w_B by central differences of the poses");
+    }
   }
   std::stable_sort(gt.begin(), gt.end(), [](const GroundTruthSample& a, const GroundTruthSample& b) { return a.t < b.t; });
 
