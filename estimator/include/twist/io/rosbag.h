@@ -39,6 +39,7 @@
 // - Odometry (REP 105): pose = T_W_B in frame world; twist in child_frame_id = body: v_B, w_B,
 //   exactly DESIGN's twist. TwistStamped on input: in its header.frame_id, body or the pose's
 //   world frame (then rotated into B); it is paired with the PoseStamped of the same stamp.
+//   PoseStamped alone (motion capture): v_B, w_B by central differences of the poses.
 // - Stamps are the truth; a bag's record times are the stamps (at least 1 ns: rosbag refuses 0).
 //   A negative time cannot be a ROS time (unsigned seconds): writing it is an error.
 // - A bag with /twist/sequence_yaml gets its sequence.yaml back verbatim (noise, radar field of
