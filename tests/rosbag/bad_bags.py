@@ -28,8 +28,9 @@ failures = []
 n_out = 0
 
 
-def expect_error(what, bag, needles, topics=None):
-    """twist-convert BAG -> a new folder: exit 1, every needle in the message, no folder left."""
+def expect_error(what, bag, needles, topics=None, partial_ok=False):
+    """twist-convert BAG -> a new folder: exit 1, every needle in the message, no folder left
+    (but OUT.partial where the process ended from the crash guard, as io/events.cpp's does)."""
     global n_out
     n_out += 1
     out = f"{work}/out{n_out}"
@@ -41,7 +42,7 @@ def expect_error(what, bag, needles, topics=None):
     r = subprocess.run(cmd, capture_output=True, text=True)
     err = r.stderr.strip()
     ok = r.returncode == 1 and err.startswith("twist-convert: error: ") and all(n in err for n in needles)
-    left = os.path.exists(out) or os.path.exists(out + ".partial")
+    left = os.path.exists(out) or (os.path.exists(out + ".partial") and not partial_ok)
     print(("ok  " if ok and not left else "FAIL") + f" {what}: exit {r.returncode}: {err}")
     if not ok:
         failures.append(f"{what}: expected exit 1 naming {needles}")
@@ -140,6 +141,31 @@ events_bag(f"{work}/no_tf.bag", True, "dvs_optical", [[1, 2], [3, 4]])
 expect_error("missing transform", f"{work}/no_tf.bag", ["no transform from the body frame 'body' to 'dvs_optical'", "body -> cam0"])
 events_bag(f"{work}/back_in_time.bag", True, "cam0", [[1, 5], [3, 4]])
 expect_error("events back in time", f"{work}/back_in_time.bag", ["/cam0/events: message 1", "event 0", "time order"])
+
+# Damaged bags on which rosbag_storage itself crashes (found by the mutations below): refused
+here = os.path.dirname(os.path.abspath(__file__))
+for name in sorted(os.listdir(f"{here}/crashers")):
+    expect_error(f"crasher {name}", f"{here}/crashers/{name}", [name, "rosbag_storage crashed reading this file"],
+                 partial_ok=True)
+
+# Mutated copies of the good bag: exit 0 or 1, never a signal
+import random
+rng = random.Random(2)
+codes = {}
+for i in range(60):
+    d = bytearray(data)
+    for _ in range(rng.choice([1, 2, 4, 8, 16])):
+        d[rng.randrange(len(d))] = rng.randrange(256)
+    with open(f"{work}/mutated.bag", "wb") as f:
+        f.write(d)
+    shutil.rmtree(f"{work}/mut", ignore_errors=True)
+    shutil.rmtree(f"{work}/mut.partial", ignore_errors=True)
+    r = subprocess.run([convert, "--from", f"{work}/mutated.bag", "--to", f"{work}/mut"], capture_output=True, timeout=60)
+    codes[r.returncode] = codes.get(r.returncode, 0) + 1
+    if r.returncode not in (0, 1):
+        shutil.copy(f"{work}/mutated.bag", f"{work}/crash{i}.bag")
+        failures.append(f"mutated bag {i}: exit {r.returncode} (kept as {work}/crash{i}.bag)")
+print("mutated bags, exit codes:", codes)
 
 if failures:
     print("\n".join(failures))

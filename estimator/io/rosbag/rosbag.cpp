@@ -13,7 +13,11 @@
 #include <std_msgs/String.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <deque>
@@ -253,9 +257,54 @@ struct Connection {
   std::string datatype, md5;
 };
 
+// rosbag_storage (Debian 12's 1.15) trusts the lengths and offsets a bag holds: a damaged bag
+// (a few flipped bytes in a chunk) makes ros::Header::parse read past its buffer and crash,
+// found by mutating small bags (tests/rosbag/bad_bags.py). While a bag is open for reading, a
+// SIGSEGV, SIGBUS or SIGFPE therefore ends the process as a refused input does, as libhdf5's
+// guard does in io/events.cpp: "<tool>: error: BAG: ..." and exit status 1; the outputs stay
+// under their temporary names (*.partial). Installed only inside the guard; the fuzz build
+// leaves it out.
+class RosbagCrashGuard {
+ public:
+  explicit RosbagCrashGuard(const std::string& file) {
+#ifndef TWIST_FUZZING
+    if (depth_++ > 0) return;
+    const std::string m = std::string(program_invocation_short_name) + ": error: " + file +
+                          ": rosbag_storage crashed reading this file (a damaged bag)\n";
+    length_ = std::min(m.size(), sizeof(message_));
+    std::memcpy(message_, m.data(), length_);
+    struct sigaction sa {};
+    sa.sa_handler = &RosbagCrashGuard::on_signal;
+    sigemptyset(&sa.sa_mask);
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &sa, &saved_[i]);
+#else
+    (void)file;
+#endif
+  }
+  ~RosbagCrashGuard() {
+#ifndef TWIST_FUZZING
+    if (--depth_ > 0) return;
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &saved_[i], nullptr);
+#endif
+  }
+  RosbagCrashGuard(const RosbagCrashGuard&) = delete;
+  RosbagCrashGuard& operator=(const RosbagCrashGuard&) = delete;
+
+ private:
+  static void on_signal(int) {
+    [[maybe_unused]] const ssize_t n = ::write(2, message_, length_);  // async-signal-safe
+    ::_exit(1);
+  }
+  static constexpr int kSignals[3] = {SIGSEGV, SIGBUS, SIGFPE};
+  static inline int depth_ = 0;
+  static inline char message_[1024] = {};
+  static inline std::size_t length_ = 0;
+  static inline struct sigaction saved_[3] = {};
+};
+
 class BagIn {
  public:
-  explicit BagIn(const fs::path& p) : name_(p.string()) {
+  explicit BagIn(const fs::path& p) : name_(p.string()), guard_(name_) {
     if (!fs::exists(p)) throw InputError(name_, "", "no such file");
     try {
       bag_.open(name_, rosbag::bagmode::Read);
@@ -328,6 +377,7 @@ class BagIn {
 
  private:
   std::string name_;
+  RosbagCrashGuard guard_;  // before bag_: active while the bag is open
   rosbag::Bag bag_;
   std::map<std::string, Connection> topics_;
 };
