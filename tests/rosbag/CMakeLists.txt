@@ -30,8 +30,14 @@ add_test(NAME rosbag_msgdefs COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/msgdefs.
 add_test(NAME rosbag_foreign COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/foreign_bag.py
          $<TARGET_FILE:twist-convert> ${CMAKE_BINARY_DIR}/tests/rosbag_foreign)
 # Bad bags: a missing topic, an unknown Doppler field, a truncated file: exit 1, named.
+# Under the sanitizers the damaged bags that make rosbag_storage itself overflow are left out
+# (ASan reports Debian's library, not twist).
+set(_sanitized "")
+if(TWIST_SANITIZE)
+  set(_sanitized sanitized)
+endif()
 add_test(NAME rosbag_bad COMMAND ${_py} ${CMAKE_CURRENT_SOURCE_DIR}/bad_bags.py
-         $<TARGET_FILE:twist-convert> ${CMAKE_BINARY_DIR}/tests/rosbag_bad)
+         $<TARGET_FILE:twist-convert> ${CMAKE_BINARY_DIR}/tests/rosbag_bad ${_sanitized})
 set_tests_properties(rosbag_msgdefs rosbag_foreign rosbag_bad PROPERTIES LABELS "unit;bag" ENVIRONMENT "${_env}" TIMEOUT 120)
 
 # A simulated room sequence -> bag (checked by python3-rosbag: types, every event and detection)

@@ -4,7 +4,11 @@ has), an unknown Doppler field (with the fields the cloud has), a truncated file
 lengths, a file that is no bag, a message of the wrong type, a bad key in the --topics map, a
 missing transform, events going back in time.
 
-usage: bad_bags.py TWIST_CONVERT WORK_DIR
+usage: bad_bags.py TWIST_CONVERT WORK_DIR [sanitized]
+
+With `sanitized` (an ASan build of twist-convert) the damaged bags on which rosbag_storage itself
+overflows its buffers are left out: ASan reports rosbag_storage's overflow (in Debian's library,
+not twist's code) before the crash guard can refuse the file.
 """
 import os
 import shutil
@@ -22,6 +26,7 @@ from tf2_msgs.msg import TFMessage
 import msgdefs
 
 convert, work = sys.argv[1], sys.argv[2]
+sanitized = len(sys.argv) > 3 and sys.argv[3] == "sanitized"
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
 failures = []
@@ -144,7 +149,7 @@ expect_error("events back in time", f"{work}/back_in_time.bag", ["/cam0/events: 
 
 # Damaged bags on which rosbag_storage itself crashes (found by the mutations below): refused
 here = os.path.dirname(os.path.abspath(__file__))
-for name in sorted(os.listdir(f"{here}/crashers")):
+for name in [] if sanitized else sorted(os.listdir(f"{here}/crashers")):
     expect_error(f"crasher {name}", f"{here}/crashers/{name}", [name, "rosbag_storage crashed reading this file"],
                  partial_ok=True)
 
@@ -152,7 +157,9 @@ for name in sorted(os.listdir(f"{here}/crashers")):
 import random
 rng = random.Random(2)
 codes = {}
-for i in range(60):
+if sanitized:
+    print("sanitized build: the crashers and mutated bags are left out (ASan reports rosbag_storage's own overflows)")
+for i in range(0 if sanitized else 60):
     d = bytearray(data)
     for _ in range(rng.choice([1, 2, 4, 8, 16])):
         d[rng.randrange(len(d))] = rng.randrange(256)
