@@ -295,11 +295,11 @@ class RosbagCrashGuard {
     [[maybe_unused]] const ssize_t n = ::write(2, message_, length_);  // async-signal-safe
     ::_exit(1);
   }
-  static constexpr int kSignals[3] = {SIGSEGV, SIGBUS, SIGFPE};
-  static inline int depth_ = 0;
+  [[maybe_unused]] static constexpr int kSignals[3] = {SIGSEGV, SIGBUS, SIGFPE};
+  [[maybe_unused]] static inline int depth_ = 0;
   static inline char message_[1024] = {};
   static inline std::size_t length_ = 0;
-  static inline struct sigaction saved_[3] = {};
+  [[maybe_unused]] static inline struct sigaction saved_[3] = {};
 };
 
 class BagIn {
