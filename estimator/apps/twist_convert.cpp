@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "twist/error.h"
@@ -70,7 +71,14 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
-    const bool bag_in = fs::path(from).extension() == ".bag", bag_out = fs::path(to).extension() == ".bag";
+    // A bag by its extension or, on input, by its first line (rosbag's "#ROSBAG V2.0").
+    auto looks_like_bag = [](const std::string& p) {
+      if (fs::path(p).extension() == ".bag") return true;
+      std::ifstream in(p, std::ios::binary);
+      char magic[12] = {};
+      return fs::is_regular_file(p) && in.read(magic, sizeof(magic)) && std::string(magic, sizeof(magic)) == "#ROSBAG V2.0";
+    };
+    const bool bag_in = looks_like_bag(from), bag_out = fs::path(to).extension() == ".bag";
     if (bag_in || bag_out) {
 #ifdef TWIST_HAVE_ROSBAG
       if (bag_in && bag_out) throw twist::InputError(to, "", "both sides are bags: one must be a sequence folder");
