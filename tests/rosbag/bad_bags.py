@@ -7,8 +7,8 @@ missing transform, events going back in time.
 usage: bad_bags.py TWIST_CONVERT WORK_DIR [sanitized]
 
 With `sanitized` (an ASan build of twist-convert) the damaged bags on which rosbag_storage itself
-overflows its buffers are left out: ASan reports rosbag_storage's overflow (in Debian's library,
-not twist's code) before the crash guard can refuse the file.
+overflows its buffers are left out: ASan reports the overflow in Debian's library, and the crash
+guard that refuses such files is off under ASan (so that a crash of twist's own code shows).
 """
 import os
 import shutil

@@ -262,12 +262,15 @@ struct Connection {
 // found by mutating small bags (tests/rosbag/bad_bags.py). While a bag is open for reading, a
 // SIGSEGV, SIGBUS or SIGFPE therefore ends the process as a refused input does, as libhdf5's
 // guard does in io/events.cpp: "<tool>: error: BAG: ..." and exit status 1; the outputs stay
-// under their temporary names (*.partial). Installed only inside the guard; the fuzz build
-// leaves it out.
+// under their temporary names (*.partial). Installed only inside the guard; the fuzz and
+// AddressSanitizer builds leave it out, so that a crash in twist's own code is reported there.
+#if defined(TWIST_FUZZING) || defined(__SANITIZE_ADDRESS__)
+#define TWIST_NO_CRASH_GUARD 1
+#endif
 class RosbagCrashGuard {
  public:
   explicit RosbagCrashGuard(const std::string& file) {
-#ifndef TWIST_FUZZING
+#ifndef TWIST_NO_CRASH_GUARD
     if (depth_++ > 0) return;
     const std::string m = std::string(program_invocation_short_name) + ": error: " + file +
                           ": rosbag_storage crashed reading this file (a damaged bag)\n";
@@ -282,7 +285,7 @@ class RosbagCrashGuard {
 #endif
   }
   ~RosbagCrashGuard() {
-#ifndef TWIST_FUZZING
+#ifndef TWIST_NO_CRASH_GUARD
     if (--depth_ > 0) return;
     for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &saved_[i], nullptr);
 #endif
