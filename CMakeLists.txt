@@ -20,6 +20,7 @@ option(TWIST_BUILD_TESTS "Build the tests" ON)
 option(TWIST_BUILD_BENCH "Build the benchmarks and evaluation tools" ON)
 option(TWIST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (any error aborts)" OFF)
 option(TWIST_FUZZ "Build the readers' libFuzzer targets only (clang; implies the sanitizers)" OFF)
+option(TWIST_BUILD_PYTHON "Build the Python bindings (pybind11) into build/python (off under TWIST_SANITIZE)" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TwistHelpers)
@@ -77,4 +78,9 @@ if(TWIST_BUILD_TESTS OR TWIST_FUZZ)
   find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# After the tests: its tests join the suite. Switches itself off, saying why, when Python,
+# numpy or pybind11 are missing.
+if(TWIST_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

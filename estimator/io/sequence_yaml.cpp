@@ -121,9 +121,14 @@ YAML::Node pose_node(const Pose& p) {
 SequenceInfo read_sequence_info(const fs::path& file) {
   const YAML::Node root = load_yaml_file(file);
   if (!root.IsMap()) throw InputError(file.string(), 1, "expected a YAML map");
+  return read_sequence_info(root, file.string());
+}
+
+SequenceInfo read_sequence_info(const YAML::Node& root, const std::string& name) {
+  if (!root.IsMap()) throw InputError(name, "", "expected a map");
   SequenceInfo info;
   info.format.clear();  // required: no default
-  sequence_fields().read(root, info, file.string(), "");
+  sequence_fields().read(root, info, name, "");
   return info;
 }
 

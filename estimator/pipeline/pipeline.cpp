@@ -142,18 +142,18 @@ namespace {
 // before each scan, then the scan (a scan goes before the events of its own instant). Both
 // streams are read as they are fed; drain() takes the outputs after every feed.
 template <class Drain>
-void feed_sequence(Pipeline& pipe, std::optional<io::RadarReader>& radar, std::optional<io::EventReader>& events,
-                   const SequenceInfo& info, const EstimatorOptions& opt, Progress& progress, Drain drain) {
+void feed_sequence(Pipeline& pipe, const SequenceStreams& in, bool radar, bool events, const SequenceInfo& info,
+                   const EstimatorOptions& opt, Progress& progress, Drain drain) {
   const TimeNs cam_offset = info.camera ? info.camera->time_offset_ns : 0;
   std::vector<Event> buf;
   std::size_t buf_pos = 0;
   bool events_done = !events;
   RadarScan scan;
-  bool have_scan = radar && radar->read(scan);
+  bool have_scan = radar && in.scans(scan);
   while (true) {
     if (!events_done && buf_pos == buf.size()) {
       buf_pos = 0;
-      if (!events->read(buf, opt.event_chunk)) {
+      if (!in.events(buf, opt.event_chunk)) {
         events_done = true;
         buf.clear();
       }
@@ -169,7 +169,7 @@ void feed_sequence(Pipeline& pipe, std::optional<io::RadarReader>& radar, std::o
       progress.show(buf[end - 1].t + cam_offset);
     } else {
       pipe.feed_scan(scan);
-      have_scan = radar->read(scan);
+      have_scan = in.scans(scan);
       progress.show(scan_t);
     }
     drain();
@@ -201,57 +201,34 @@ struct EstimateFiles {
 
 }  // namespace
 
-EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out_dir, const EstimatorOptions& opt,
-                               std::ostream* log) {
+EstimatorSummary run_estimator(const SequenceInfo& info, const SequenceStreams& in, const EstimatorOptions& opt,
+                               const std::function<void(Pipeline&)>& take, std::ostream* log) {
   const auto wall0 = Clock::now();
-  const io::SequencePaths paths = io::find_sequence(sequence_dir);
-  const SequenceInfo info = io::read_sequence_info(paths.yaml);
-
-  // --- inputs: read as they are fed ---
-  std::optional<io::RadarReader> radar;
-  if (opt.use_radar && !paths.radar.empty()) {
-    if (info.radars.empty()) throw InputError(paths.yaml.string(), "", "radar.csv exists but sequence.yaml defines no radars");
-    radar.emplace(paths.radar, info.radars);
-  }
-  std::optional<io::EventReader> events;
-  if (opt.use_events && !paths.events.empty()) {
-    if (!info.camera) throw InputError(paths.yaml.string(), "", "an event file exists but sequence.yaml has no camera");
-    events.emplace(paths.events, info.camera->width, info.camera->height);
-  }
+  const bool radar = opt.use_radar && static_cast<bool>(in.scans);
+  const bool events = opt.use_events && static_cast<bool>(in.events);
+  if (radar && info.radars.empty()) throw InputError(in.radar_name, "", "radar data but the sequence defines no radars");
+  if (events && !info.camera) throw InputError(in.events_name, "", "events but the sequence has no camera");
   if (!radar && !events) {
-    throw InputError(paths.dir.string(), "", "nothing to estimate from: no radar.csv and no events (or both disabled)");
+    throw InputError(in.name, "", "nothing to estimate from: no radar.csv and no events (or both disabled)");
   }
   EstimatorOptions run = opt;
-  run.use_events = events.has_value();  // no event front-end without events (the camera's offset still counts)
+  run.use_events = events;  // no event front-end without events (the camera's offset still counts)
   Pipeline pipe(info.camera, info.radars, run);
-
-  // --- outputs: written as produced; only complete files, only what the sequence can give ---
-  EstimateFiles files;
-  files.linear.emplace(out_dir / "front_linear.csv");
-  files.angular.emplace(out_dir / "front_angular.csv");
-  files.twist.emplace(out_dir / "twist.csv");
-  files.trajectory.emplace(out_dir / "trajectory_tum.txt");
   Progress progress(opt.progress && log, 0, std::max<TimeNs>(info.duration_ns, 1));
-  feed_sequence(pipe, radar, events, info, opt, progress, [&] { files.take(pipe); });
+  feed_sequence(pipe, in, radar, events, info, opt, progress, [&] { take(pipe); });
   progress.done();
   const std::size_t scans = pipe.summary().scans;
   if (scans == 0 && pipe.summary().events == 0)
-    throw InputError(paths.dir.string(), "", "nothing to estimate from: " +
-                                                 (radar ? std::string("radar.csv holds no detection") : "no radar.csv") +
-                                                 " and " + (events ? paths.events.filename().string() + " no event" : "no events"));
-  if (radar && scans > 0) files.linear->close();
-  if (events) files.angular->close();
-  if (pipe.runs_smoother() && files.twist_rows > 0) {
-    files.twist->close();
-    files.trajectory->close();
-  }
+    throw InputError(in.name, "", "nothing to estimate from: " +
+                                      (radar ? std::string("radar.csv holds no detection") : "no radar.csv") +
+                                      " and " + (events ? fs::path(in.events_name).filename().string() + " no event" : "no events"));
   EstimatorSummary sum = pipe.summary();
   if (radar && scans == 0)
-    sum.warnings.push_back(paths.radar.string() + ": no radar detections: no linear velocity from the radar");
+    sum.warnings.push_back(in.radar_name + ": no radar detections: no linear velocity from the radar");
   if (events && sum.events == 0)
-    sum.warnings.push_back(paths.events.string() + ": no events: no angular velocity from the camera");
-  if (pipe.runs_smoother() && files.twist_rows < 2)
-    sum.warnings.push_back("only " + std::to_string(files.twist_rows) + " twist sample(s) from " +
+    sum.warnings.push_back(in.events_name + ": no events: no angular velocity from the camera");
+  if (pipe.runs_smoother() && sum.twist_samples < 2)
+    sum.warnings.push_back("only " + std::to_string(sum.twist_samples) + " twist sample(s) from " +
                            std::to_string(sum.smoother.updates) +
                            " smoother update(s): the data span less than one knot spacing (" +
                            io::number_text(static_cast<std::int64_t>(opt.smoother.knot_spacing_ns)) +
@@ -272,6 +249,49 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
   }
   sum.wall_seconds = seconds_since(wall0);
   sum.sequence_seconds = ns_to_s(info.duration_ns);
+  return sum;
+}
+
+EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out_dir, const EstimatorOptions& opt,
+                               std::ostream* log) {
+  const io::SequencePaths paths = io::find_sequence(sequence_dir);
+  const SequenceInfo info = io::read_sequence_info(paths.yaml);
+
+  // --- inputs: read as they are fed ---
+  std::optional<io::RadarReader> radar;
+  if (opt.use_radar && !paths.radar.empty()) {
+    if (info.radars.empty()) throw InputError(paths.yaml.string(), "", "radar.csv exists but sequence.yaml defines no radars");
+    radar.emplace(paths.radar, info.radars);
+  }
+  std::optional<io::EventReader> events;
+  if (opt.use_events && !paths.events.empty()) {
+    if (!info.camera) throw InputError(paths.yaml.string(), "", "an event file exists but sequence.yaml has no camera");
+    events.emplace(paths.events, info.camera->width, info.camera->height);
+  }
+  SequenceStreams in;
+  in.name = paths.dir.string();
+  if (radar) {
+    in.scans = [&](RadarScan& s) { return radar->read(s); };
+    in.radar_name = paths.radar.string();
+  }
+  if (events) {
+    in.events = [&](std::vector<Event>& out, std::size_t max) { return events->read(out, max); };
+    in.events_name = paths.events.string();
+  }
+
+  // --- outputs: written as produced; only complete files, only what the sequence can give ---
+  EstimateFiles files;
+  files.linear.emplace(out_dir / "front_linear.csv");
+  files.angular.emplace(out_dir / "front_angular.csv");
+  files.twist.emplace(out_dir / "twist.csv");
+  files.trajectory.emplace(out_dir / "trajectory_tum.txt");
+  EstimatorSummary sum = run_estimator(info, in, opt, [&](Pipeline& pipe) { files.take(pipe); }, log);
+  if (radar && sum.scans > 0) files.linear->close();
+  if (events) files.angular->close();
+  if (files.twist_rows > 0) {
+    files.twist->close();
+    files.trajectory->close();
+  }
   return sum;
 }
 

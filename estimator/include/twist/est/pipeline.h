@@ -236,6 +236,24 @@ class Pipeline {
   EstimatorSummary sum_;
 };
 
+// A sequence's streams as run_estimator feeds them: its files' readers, or data in memory (the
+// Python bindings). An empty function is a stream the sequence does not have.
+struct SequenceStreams {
+  // Replaces `out` with the next up to `max` events (camera clock, time order); false at the end.
+  std::function<bool(std::vector<Event>& out, std::size_t max)> events;
+  // The next radar scan (each radar's in time order, as radar.csv); false at the end.
+  std::function<bool(RadarScan& out)> scans;
+  std::string name = "sequence";      // the sequence in messages (its folder)
+  std::string events_name = "events";  // the event stream in messages (its file)
+  std::string radar_name = "radar";    // the radar stream in messages (its file)
+};
+
+// run_estimator without the files: merges the streams in body-clock order into a Pipeline (the
+// order its contract asks) and calls take(pipeline) after every feed and after finish(), to take
+// its outputs as they come. The checks, warnings and summary of run_estimator.
+EstimatorSummary run_estimator(const SequenceInfo& info, const SequenceStreams& streams, const EstimatorOptions& options,
+                               const std::function<void(Pipeline&)>& take, std::ostream* log = nullptr);
+
 // Runs the estimator on the sequence folder and writes the estimate files into out_dir.
 // Throws twist::InputError for bad input (naming file and line); writes no file then.
 EstimatorSummary run_estimator(const std::filesystem::path& sequence_dir, const std::filesystem::path& out_dir,

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "twist/calibration.h"
+#include "twist/io/options_fwd.h"
 #include "twist/types.h"
 
 namespace twist::io {
@@ -18,6 +19,9 @@ namespace fs = std::filesystem;
 
 // --- sequence.yaml --------------------------------------------------------------------------
 SequenceInfo read_sequence_info(const fs::path& file);
+// The same from a YAML tree made in code (the Python bindings' dicts), with the same checks;
+// `name` stands for the file in messages ("name: camera.fx: must be > 0, read 0").
+SequenceInfo read_sequence_info(const YAML::Node& root, const std::string& name);
 void write_sequence_info(const fs::path& file, const SequenceInfo& info);
 
 // --- radar.csv: t_ns,radar,x,y,z,doppler,snr_db ---------------------------------------------
