@@ -1,0 +1,56 @@
+# LABELS: python sim
+# NEEDS: twist-gen
+"""EventFrontEnd fed in chunks gives estimate's front_angular (an events-only run, where the
+pipeline's event front-end gets no radar velocity), whatever the chunks."""
+import numpy as np
+import pytest
+
+import twist
+from conftest import assert_close
+
+EVENTS_ONLY = {"pipeline": {"use_radar": False}}
+
+
+def run_frontend(seq, config, chunk):
+    fe = twist.EventFrontEnd(seq.camera, config)
+    parts = []
+    for i in range(0, len(seq.events), chunk):
+        fe.feed(seq.events[i:i + chunk])
+        parts.append(fe.take())
+    fe.flush()
+    parts.append(fe.take())
+    assert fe.stats["events"] == len(seq.events)
+    return {k: np.concatenate([p[k] for p in parts]) for k in ("t_ns", "w", "cov")}
+
+
+@pytest.mark.parametrize("config", [EVENTS_ONLY, {"pipeline": {"use_radar": False}, "events": {"output_rate_hz": 300}}])
+def test_chunks_equal_estimate(room, config):
+    seq = twist.read_sequence(room)
+    est = twist.estimate(room, config)["front_angular"]
+    assert len(est["t_ns"]) > 50
+    for chunk in (7919, 100000):
+        fe = run_frontend(seq, config, chunk)
+        assert_close(fe["t_ns"], est["t_ns"], "t_ns", atol=0)
+        assert_close(fe["w"], np.stack([est["wx"], est["wy"], est["wz"]], axis=1), "w")
+        assert_close(fe["cov"], est["cov"], "cov")
+
+
+def test_sequence_as_camera_and_bad_input(room):
+    seq = twist.read_sequence(room)
+    fe = twist.EventFrontEnd(seq)
+    fe.feed(seq.events[:1000])
+    bad = seq.events[1000:1010].copy()
+    bad["t"][5] = bad["t"][4] - 1
+    with pytest.raises(twist.InputError, match="back|order|sorted"):
+        fe.feed(bad)
+    outside = seq.events[2000:2001].copy()
+    outside["x"] = seq.camera["width"]
+    with pytest.raises(twist.InputError):
+        twist.EventFrontEnd(seq).feed(outside)
+    cam = dict(seq.camera, fx=-1.0)
+    with pytest.raises(twist.InputError, match=r"^camera: camera.fx: must be > 0"):
+        twist.EventFrontEnd(cam)
+    with pytest.raises(KeyError, match="no field p"):
+        twist.EventFrontEnd(seq).feed({"t": seq.events["t"], "x": seq.events["x"], "y": seq.events["y"]})
+    with pytest.raises(ValueError, match=r"polarity must be 1 or 0"):
+        twist.EventFrontEnd(seq).feed({"t": [1], "x": [1], "y": [1], "p": [2]})
