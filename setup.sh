@@ -20,6 +20,9 @@ PKGS=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # robustness: mutated inputs (zzuf); the readers' libFuzzer targets (clang and its runtimes)
   zzuf clang libclang-rt-14-dev
+  # Python bindings (python/): pybind11, Debian's interpreter with its headers and numpy; their
+  # tests: pytest, h5py (reads events.h5 independently of the C++ reader)
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-h5py
 )
 
 if [ "${1:-}" = "--list" ]; then

@@ -96,7 +96,7 @@ add_test(NAME python_import_path_python3
          COMMAND sh -c "v=$(python3 -c 'import sys; print(\"%d.%d\" % sys.version_info[:2])') || exit 77; \
 [ \"$v\" = ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR} ] || { echo \"python3 on PATH is $v, the module is for ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}\"; exit 77; }; \
 python3 -c 'import twist; print(twist.__file__)'")
-set_tests_properties(python_import python_import_path_python3 PROPERTIES LABELS "python;unit" ENVIRONMENT "${_env}" SKIP_RETURN_CODE 77)
+set_tests_properties(python_import python_import_path_python3 PROPERTIES LABELS "python;unit" ENVIRONMENT "${_env}" SKIP_RETURN_CODE 77 TIMEOUT 60)
 
 twist_python_has(${Python3_EXECUTABLE} pytest _pytest)
 if(NOT _pytest)
