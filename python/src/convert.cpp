@@ -60,6 +60,29 @@ YAML::Node yaml_of(const pyb::handle& o, const std::string& path) {
   throw pyb::type_error(path + ": a " + type_name(o) + " cannot be written as YAML (use dict, list, str, int, float, bool)");
 }
 
+pyb::object python_of(const YAML::Node& n) {
+  if (!n || n.IsNull()) return pyb::none();
+  if (n.IsMap()) {
+    pyb::dict d;
+    for (const auto& kv : n) d[pyb::str(kv.first.Scalar())] = python_of(kv.second);
+    return std::move(d);
+  }
+  if (n.IsSequence()) {
+    pyb::list l;
+    for (const auto& x : n) l.append(python_of(x));
+    return std::move(l);
+  }
+  if (n.Tag() != "!") {  // a quoted scalar is a string
+    bool b;
+    std::int64_t i;
+    double v;
+    if (YAML::convert<bool>::decode(n, b)) return pyb::bool_(b);
+    if (YAML::convert<std::int64_t>::decode(n, i)) return pyb::int_(i);
+    if (YAML::convert<double>::decode(n, v)) return pyb::float_(v);
+  }
+  return pyb::str(n.Scalar());
+}
+
 pyb::dict dict_of(const CameraCalibration& k) {
   pyb::dict cam;
   cam["width"] = k.width;

@@ -25,6 +25,10 @@ namespace pyb = pybind11;
 // in the TypeError for anything else ("config.events.sae: a set cannot be written as YAML").
 YAML::Node yaml_of(const pyb::handle& value, const std::string& path);
 
+// A YAML tree as Python values: maps -> dict, sequences -> list, scalars -> bool, int, float or
+// str (the first that reads the whole text), null -> None.
+pyb::object python_of(const YAML::Node& node);
+
 // sequence.yaml's contents as a dict with its keys (T_B_S as {q_xyzw: [4], t: [3]}, an unknown
 // Doppler noise left out as the file leaves it).
 pyb::dict dict_of(const SequenceInfo& info);

@@ -84,7 +84,11 @@ pyb::dict read_sequence_columns(const std::string& dir) {
   }
   pyb::dict d;
   d["path"] = paths.dir.string();
-  d["info"] = dict_of(info);
+  pyb::dict info_dict = dict_of(info);
+  // The free-form notes of the tool that wrote the sequence, which SequenceInfo does not hold.
+  const YAML::Node yaml = io::load_yaml_file(paths.yaml);
+  if (const YAML::Node notes = yaml["generator"]) info_dict["generator"] = python_of(notes);
+  d["info"] = info_dict;
   pyb::dict files;
   using Part = std::pair<const char*, const std::filesystem::path*>;
   for (const Part& part : {Part{"yaml", &paths.yaml}, Part{"events", &paths.events}, Part{"radar", &paths.radar},

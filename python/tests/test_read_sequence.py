@@ -82,3 +82,16 @@ def test_bad_row_raises_input_error_as_the_cli(room, tmp_path, bin_dir):
 def test_missing_folder(tmp_path):
     with pytest.raises(twist.InputError, match="does not exist"):
         twist.read_sequence(tmp_path / "nothing")
+
+
+def test_generator_notes_are_kept(room, tmp_path):
+    d = tmp_path / "notes"
+    shutil.copytree(room, d)
+    with open(d / "sequence.yaml", "a") as f:
+        f.write("generator:\n  tool: twist-convert\n  topics: [/cam0/events, /radar]\n  rate: 2.5\n  n: 3\n  ok: true\n")
+    seq = twist.read_sequence(d)
+    assert seq.info["generator"] == {"tool": "twist-convert", "topics": ["/cam0/events", "/radar"], "rate": 2.5,
+                                     "n": 3, "ok": True}
+    # The info dict, notes included, reads back as the estimator's calibration.
+    est = twist.estimate(seq)
+    assert len(est["twist"]["t_ns"]) == len(twist.estimate(room)["twist"]["t_ns"])

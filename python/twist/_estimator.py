@@ -3,6 +3,7 @@
 import os
 
 from . import _twist
+from ._twist import InputError
 from ._sequence import RADAR_FIELDS, Sequence, columns_of
 
 _EVENT_NAMES = ("t", "x", "y", "p")
@@ -155,5 +156,3 @@ def evaluate(seq, est, window_s=5.0, max_gap_factor=3.0):
         est = os.fspath(est)
     return _twist.evaluate(seq, est, float(window_s), float(max_gap_factor))
 
-
-InputError = _twist.InputError
