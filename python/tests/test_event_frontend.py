@@ -35,6 +35,32 @@ def test_chunks_equal_estimate(room, config):
         assert_close(fe["cov"], est["cov"], "cov")
 
 
+def test_with_radar_velocities_equals_full_run(room):
+    # In the full pipeline the front-end gets each solved scan's v_B (front_linear's row) at the
+    # scan's body time, after the events before it: the same feed gives the same front_angular.
+    seq = twist.read_sequence(room)
+    est = twist.estimate(seq)
+    lin, ang = est["front_linear"], est["front_angular"]
+    assert est["summary"]["scans_ok"] == est["summary"]["scans"] == len(lin["t_ns"]) > 3
+    body_t = seq.events["t"] + seq.camera["time_offset_ns"]
+    fe = twist.EventFrontEnd(seq.camera)
+    parts, i = [], 0
+    for k, t in enumerate(lin["t_ns"]):
+        j = int(np.searchsorted(body_t, t, side="left"))
+        fe.feed(seq.events[i:j])
+        i = j
+        fe.set_linear_velocity(int(t), [lin["vx"][k], lin["vy"][k], lin["vz"][k]])
+        parts.append(fe.take())
+    fe.feed(seq.events[i:])
+    fe.flush()
+    parts.append(fe.take())
+    assert_close(np.concatenate([p["t_ns"] for p in parts]), ang["t_ns"], "t_ns", atol=0)
+    assert_close(np.concatenate([p["w"] for p in parts]), np.stack([ang["wx"], ang["wy"], ang["wz"]], axis=1), "w")
+    # Without the velocities the camera's translation is unmodelled: other numbers.
+    alone = run_frontend(seq, None, 100000)
+    assert not np.allclose(alone["w"], np.stack([ang["wx"], ang["wy"], ang["wz"]], axis=1), rtol=0, atol=1e-6)
+
+
 def test_sequence_as_camera_and_bad_input(room):
     seq = twist.read_sequence(room)
     fe = twist.EventFrontEnd(seq)
