@@ -252,8 +252,8 @@ EstimatorSummary run_estimator(const SequenceInfo& info, const SequenceStreams& 
   return sum;
 }
 
-EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out_dir, const EstimatorOptions& opt,
-                               std::ostream* log) {
+EstimatorSummary run_estimator(const fs::path& sequence_dir, const EstimatorOptions& opt,
+                               const std::function<void(Pipeline&)>& take, std::ostream* log) {
   const io::SequencePaths paths = io::find_sequence(sequence_dir);
   const SequenceInfo info = io::read_sequence_info(paths.yaml);
 
@@ -278,15 +278,26 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
     in.events = [&](std::vector<Event>& out, std::size_t max) { return events->read(out, max); };
     in.events_name = paths.events.string();
   }
+  return run_estimator(info, in, opt, take, log);
+}
 
-  // --- outputs: written as produced; only complete files, only what the sequence can give ---
+EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out_dir, const EstimatorOptions& opt,
+                               std::ostream* log) {
+  // --- outputs: written as produced (opened once the inputs are, so that bad input writes
+  // nothing); only complete files, only what the sequence can give ---
   EstimateFiles files;
-  files.linear.emplace(out_dir / "front_linear.csv");
-  files.angular.emplace(out_dir / "front_angular.csv");
-  files.twist.emplace(out_dir / "twist.csv");
-  files.trajectory.emplace(out_dir / "trajectory_tum.txt");
-  EstimatorSummary sum = run_estimator(info, in, opt, [&](Pipeline& pipe) { files.take(pipe); }, log);
-  if (radar && sum.scans > 0) files.linear->close();
+  bool events = false;
+  const EstimatorSummary sum = run_estimator(sequence_dir, opt, [&](Pipeline& pipe) {
+    if (!files.linear) {
+      files.linear.emplace(out_dir / "front_linear.csv");
+      files.angular.emplace(out_dir / "front_angular.csv");
+      files.twist.emplace(out_dir / "twist.csv");
+      files.trajectory.emplace(out_dir / "trajectory_tum.txt");
+    }
+    files.take(pipe);
+    events = pipe.runs_events();
+  }, log);
+  if (sum.scans > 0) files.linear->close();
   if (events) files.angular->close();
   if (files.twist_rows > 0) {
     files.twist->close();

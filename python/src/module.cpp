@@ -207,7 +207,9 @@ struct Outputs {
   std::vector<est::TwistEstimate> twist;
   std::vector<StampedPose> trajectory;
   TwistIntegrator integrator;
+  bool events = false;  // the event front-end ran (twist-estimate writes front_angular.csv)
   void take(est::Pipeline& p) {
+    events = p.runs_events();
     for (auto& e : p.take_linear()) linear.push_back(e);
     for (auto& e : p.take_angular()) angular.push_back(e);
     for (auto& e : p.take_twist()) {
@@ -260,10 +262,10 @@ pyb::dict summary_dict(const est::EstimatorSummary& s) {
 }
 
 // What twist-estimate writes, as arrays; None for a file it would not write.
-pyb::dict outputs_dict(const Outputs& o, const est::EstimatorSummary& s, bool radar, bool events) {
+pyb::dict outputs_dict(const Outputs& o, const est::EstimatorSummary& s) {
   pyb::dict d;
-  d["front_linear"] = radar && s.scans > 0 ? pyb::object(vector_rows(o.linear, kLinearNames)) : pyb::none();
-  d["front_angular"] = events ? pyb::object(vector_rows(o.angular, kAngularNames)) : pyb::none();
+  d["front_linear"] = s.scans > 0 ? pyb::object(vector_rows(o.linear, kLinearNames)) : pyb::none();
+  d["front_angular"] = o.events ? pyb::object(vector_rows(o.angular, kAngularNames)) : pyb::none();
   if (!o.twist.empty()) {
     std::vector<std::int64_t> t;
     std::vector<double> c[6];
@@ -291,40 +293,16 @@ pyb::dict outputs_dict(const Outputs& o, const est::EstimatorSummary& s, bool ra
   return d;
 }
 
-// twist-estimate on a folder, its files read as they are fed (as run_estimator reads them).
+// twist-estimate on a folder, its files read as they are fed (run_estimator's readers).
 pyb::dict estimate_folder(const std::string& dir, const pyb::handle& config) {
   const est::EstimatorOptions opt = estimator_options(config);
   Outputs out;
   est::EstimatorSummary sum;
-  bool radar_on = false, events_on = false;
   {
     pyb::gil_scoped_release release;
-    const io::SequencePaths paths = io::find_sequence(dir);
-    const SequenceInfo info = io::read_sequence_info(paths.yaml);
-    std::optional<io::RadarReader> radar;
-    if (opt.use_radar && !paths.radar.empty()) {
-      if (info.radars.empty()) throw InputError(paths.yaml.string(), "", "radar.csv exists but sequence.yaml defines no radars");
-      radar.emplace(paths.radar, info.radars);
-    }
-    std::optional<io::EventReader> events;
-    if (opt.use_events && !paths.events.empty()) {
-      if (!info.camera) throw InputError(paths.yaml.string(), "", "an event file exists but sequence.yaml has no camera");
-      events.emplace(paths.events, info.camera->width, info.camera->height);
-    }
-    est::SequenceStreams in;
-    in.name = paths.dir.string();
-    if (radar) {
-      in.scans = [&](RadarScan& s) { return radar->read(s); };
-      in.radar_name = paths.radar.string();
-    }
-    if (events) {
-      in.events = [&](std::vector<Event>& o, std::size_t max) { return events->read(o, max); };
-      in.events_name = paths.events.string();
-    }
-    radar_on = radar.has_value(), events_on = events.has_value();
-    sum = est::run_estimator(info, in, opt, [&](est::Pipeline& p) { out.take(p); });
+    sum = est::run_estimator(dir, opt, [&](est::Pipeline& p) { out.take(p); });
   }
-  return outputs_dict(out, sum, radar_on, events_on);
+  return outputs_dict(out, sum);
 }
 
 // The same on a sequence in memory: its calibration dict and its event and radar columns
@@ -371,7 +349,7 @@ pyb::dict estimate_arrays(const pyb::handle& info_dict, const pyb::handle& event
     }
     sum = est::run_estimator(info, in, opt, [&](est::Pipeline& p) { out.take(p); });
   }
-  return outputs_dict(out, sum, use_radar, use_events);
+  return outputs_dict(out, sum);
 }
 
 pyb::dict radar_ego(const pyb::handle& points, const pyb::handle& doppler, const pyb::handle& snr_db, int dims,

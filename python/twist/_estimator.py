@@ -87,7 +87,9 @@ class EventFrontEnd(_twist.EventFrontEnd):
     ``EventFrontEnd(camera, config=None)``: camera is a camera dict (``Sequence.camera``, or a
     :class:`Sequence`), config the estimator's options as :func:`estimate` takes them (its
     ``events`` section is used). Fed the events of an events-only sequence in any chunks, it gives
-    the rows of estimate's ``front_angular``.
+    the rows of estimate's ``front_angular``; given front_linear's rows with
+    :meth:`set_linear_velocity` at their times, between the events before and after them, the
+    rows of a run with the radar. ``feed`` releases the GIL: use one front-end from one thread.
     """
 
     def __init__(self, camera, config=None):

@@ -254,6 +254,10 @@ struct SequenceStreams {
 EstimatorSummary run_estimator(const SequenceInfo& info, const SequenceStreams& streams, const EstimatorOptions& options,
                                const std::function<void(Pipeline&)>& take, std::ostream* log = nullptr);
 
+// The same on a sequence folder, its files read as they are fed (what twist-estimate runs).
+EstimatorSummary run_estimator(const std::filesystem::path& sequence_dir, const EstimatorOptions& options,
+                               const std::function<void(Pipeline&)>& take, std::ostream* log = nullptr);
+
 // Runs the estimator on the sequence folder and writes the estimate files into out_dir.
 // Throws twist::InputError for bad input (naming file and line); writes no file then.
 EstimatorSummary run_estimator(const std::filesystem::path& sequence_dir, const std::filesystem::path& out_dir,
