@@ -442,7 +442,10 @@ PYBIND11_MODULE(_twist, m) {
   namespace py = twist::py;
   namespace pyb = pybind11;
   m.doc() = "C++ core of the twist package (use `import twist`).";
-  pyb::register_exception<twist::InputError>(m, "InputError", PyExc_ValueError);
+  auto& input_error = pyb::register_exception<twist::InputError>(m, "InputError", PyExc_ValueError);
+  input_error.attr("__doc__") =
+      "Bad input (a file, a row, a config key, an array's value): the message names the file or the argument, "
+      "the place (line, HDF5 dataset and index, key path) and the problem, as the tools print it. A ValueError.";
 
   m.def("read_sequence_columns", &py::read_sequence_columns, pyb::arg("path"),
         "Reads a sequence folder with the C++ readers (which validate every row); returns a dict "
