@@ -95,3 +95,19 @@ def test_generator_notes_are_kept(room, tmp_path):
     # The info dict, notes included, reads back as the estimator's calibration.
     est = twist.estimate(seq)
     assert len(est["twist"]["t_ns"]) == len(twist.estimate(room)["twist"]["t_ns"])
+
+
+def test_events_txt_reads_the_same(room, tmp_path):
+    # The Event Camera Dataset's events.txt ("t x y p", t in seconds) instead of events.h5.
+    d = tmp_path / "txt"
+    shutil.copytree(room, d)
+    seq = twist.read_sequence(room)
+    ev = seq.events
+    (d / "events.h5").unlink()
+    with open(d / "events.txt", "w") as f:
+        for t, x, y, p in zip(ev["t"].tolist(), ev["x"].tolist(), ev["y"].tolist(), ev["p"].tolist()):
+            f.write("%d.%09d %d %d %d\n" % (t // 1000000000, t % 1000000000, x, y, p))
+    txt = twist.read_sequence(d)
+    assert txt.files["events"].endswith("events.txt")
+    for k in "txyp":
+        np.testing.assert_array_equal(txt.events[k], ev[k], err_msg=k)
