@@ -24,6 +24,9 @@ PKGS=(
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libtf2-msgs-dev libstd-msgs-dev
   python3-rosbag python3-genmsg python3-genpy python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
   python3-tf2-msgs python3-std-msgs python3-numpy python3-h5py python3-yaml
+  # Python bindings (python/): pybind11, Debian's interpreter with its headers and numpy; their
+  # tests: pytest, h5py (reads events.h5 independently of the C++ reader)
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-h5py
 )
 
 if [ "${1:-}" = "--list" ]; then
