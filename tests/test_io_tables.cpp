@@ -225,6 +225,63 @@ TEST(IoTables, ImuTwistEstimatesAndTumRoundTrip) {
   EXPECT_FALSE(est.front_angular);
 }
 
+// front_angular.csv names its value columns wx,wy,wz (DESIGN section 4); a file under the older
+// vx,vy,vz header reads as the same numbers, and any other header is still refused.
+TEST(IoTables, AngularEstimatesUseWHeaderAndReadTheOlderOne) {
+  const auto dir = test::temp_dir("angular_header");
+  std::vector<VectorEstimate> w;
+  for (int i = 0; i < 7; ++i) {
+    VectorEstimate e;
+    e.t = 1000LL * i * i;
+    e.value = Vec3(0.1 * i, -1.0 / (i + 3), i == 2 ? nan() : 3e-7 * i);
+    e.cov << 1e-4 * (i + 1), 2e-6, -3e-7, 2e-6, 3e-4, 1e-9, -3e-7, 1e-9, 5e-5;
+    w.push_back(e);
+  }
+  const fs::path ang = dir / "front_angular.csv";
+  io::write_vector_estimates(ang, w, io::VectorKind::kAngular);
+  const std::string text = test::slurp(ang);
+  EXPECT_EQ(text.substr(0, text.find('\n') + 1), "t_ns,wx,wy,wz,cxx,cxy,cxz,cyy,cyz,czz\n");
+  // The streaming writer the pipeline uses gives the same bytes.
+  {
+    io::TableWriter<VectorEstimate> tw(dir / "streamed.csv", io::VectorKind::kAngular);
+    for (const auto& e : w) tw.write(e);
+    tw.close();
+  }
+  EXPECT_EQ(test::slurp(dir / "streamed.csv"), text);
+  // The linear table keeps v.
+  io::write_vector_estimates(dir / "front_linear.csv", w);
+  EXPECT_EQ(test::slurp(dir / "front_linear.csv").rfind("t_ns,vx,vy,vz,cxx,", 0), 0u);
+
+  // The same rows under the older header, as files written before the rename hold them.
+  const fs::path old = dir / "old" / "front_angular.csv";
+  fs::create_directories(old.parent_path());
+  write_text(old, "t_ns,vx,vy,vz,cxx,cxy,cxz,cyy,cyz,czz" + text.substr(text.find('\n')));
+  for (const fs::path& f : {ang, old}) {
+    const auto r = io::read_vector_estimates(f, io::VectorKind::kAngular);
+    ASSERT_EQ(r.size(), w.size()) << f;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      EXPECT_EQ(r[i].t, w[i].t);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT_EQ(std::isnan(r[i].value[k]), std::isnan(w[i].value[k]));
+        if (!std::isnan(w[i].value[k])) {
+          EXPECT_EQ(r[i].value[k], w[i].value[k]) << f << " row " << i;
+        }
+      }
+      EXPECT_EQ(r[i].cov, w[i].cov) << f << " row " << i;
+    }
+  }
+  // read_estimate reads both, as the angular table.
+  EXPECT_EQ(io::read_estimate(dir).front_angular->size(), w.size());
+  EXPECT_EQ(io::read_estimate(old.parent_path()).front_angular->size(), w.size());
+
+  // A header that is neither is refused at line 1, naming the expected (w) header.
+  write_text(old, "t_ns,ax,ay,az,cxx,cxy,cxz,cyy,cyz,czz\n1,0,0,0,1,0,0,1,0,1\n");
+  expect_error([&] { io::read_vector_estimates(old, io::VectorKind::kAngular); }, old, "1",
+               "column 2 is 'ax', expected 'wx' (expected header t_ns,wx,wy,wz,");
+  // A linear table is not read under the angular names.
+  expect_error([&] { io::read_vector_estimates(ang); }, ang, "1", "column 2 is 'wx', expected 'vx'");
+}
+
 // The streaming forms give what the whole-file forms give: RadarReader the scans of
 // read_radar_csv (radars interleaved at one instant, rows of one scan not adjacent), and
 // TableWriter, row by row, the bytes of write_twist_csv.

@@ -1,6 +1,7 @@
 // The CSV and TUM files of a sequence and an estimate. One loop (read_rows) checks what every
 // table shares: the header, the column count, finite numbers, and time stamps that are
 // non-negative and sorted; each file adds only its own checks.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -19,6 +20,8 @@ const std::vector<std::string> kImuHeader = {"t_ns", "wx", "wy", "wz", "ax", "ay
 const std::vector<std::string> kGtHeader = {"t_ns", "px", "py", "pz", "qx", "qy", "qz", "qw",
                                             "vx", "vy", "vz", "wx", "wy", "wz"};
 const std::vector<std::string> kVecHeader = {"t_ns", "vx", "vy", "vz", "cxx", "cxy", "cxz", "cyy", "cyz", "czz"};
+const std::vector<std::string> kAngHeader = {"t_ns", "wx", "wy", "wz", "cxx", "cxy", "cxz", "cyy", "cyz", "czz"};
+const std::vector<std::string>& vector_header(VectorKind kind) { return kind == VectorKind::kAngular ? kAngHeader : kVecHeader; }
 const std::vector<std::string> kTwistHeader = {"t_ns", "vx", "vy", "vz", "wx", "wy", "wz"};
 
 // "a,b,c\n"
@@ -32,15 +35,19 @@ enum class Order { kNonDecreasing, kIncreasing };
 
 // The data lines after the header, one at a time, with what every table checks: the header, the
 // column count, and time stamps that are non-negative and sorted.
+// `older`, when given, is a header accepted as well (same columns under older names); errors
+// name `header`.
 class RowReader {
  public:
-  RowReader(const fs::path& file, const std::vector<std::string>& header, Order order)
+  RowReader(const fs::path& file, const std::vector<std::string>& header, Order order,
+            const std::vector<std::string>* older = nullptr)
       : r_(file, ','), columns_(header.size()), order_(order) {
     if (!r_.next()) {
       std::string h = header_line(header);
       h.pop_back();
       throw InputError(file.string(), 1, "empty file (expected header " + h + ")");
     }
+    if (older && std::equal(r_.fields().begin(), r_.fields().end(), older->begin(), older->end())) return;
     r_.expect_header(header);
   }
   // The next row's time; false at the end of the file.
@@ -67,8 +74,9 @@ class RowReader {
 
 // Calls row(reader, t_ns) for each data line after the header.
 template <class Row>
-void read_rows(const fs::path& file, const std::vector<std::string>& header, Order order, Row row) {
-  RowReader rows(file, header, order);
+void read_rows(const fs::path& file, const std::vector<std::string>& header, Order order, Row row,
+               const std::vector<std::string>* older = nullptr) {
+  RowReader rows(file, header, order, older);
   for (TimeNs t = 0; rows.next(t);) row(rows.line(), t);
 }
 
@@ -207,9 +215,11 @@ std::vector<GroundTruthSample> read_groundtruth_csv(const fs::path& file) {
   return out;
 }
 
-std::vector<VectorEstimate> read_vector_estimates(const fs::path& file) {
+std::vector<VectorEstimate> read_vector_estimates(const fs::path& file, VectorKind kind) {
   std::vector<VectorEstimate> out;
-  read_rows(file, kVecHeader, Order::kNonDecreasing, [&](const LineReader& r, TimeNs t) {
+  // front_angular.csv was written under the v-named header until the columns were named w.
+  const std::vector<std::string>* older = kind == VectorKind::kAngular ? &kVecHeader : nullptr;
+  read_rows(file, vector_header(kind), Order::kNonDecreasing, [&](const LineReader& r, TimeNs t) {
     VectorEstimate e;
     e.t = t;
     e.value = vec3(r, 1, true);
@@ -221,7 +231,7 @@ std::vector<VectorEstimate> read_vector_estimates(const fs::path& file) {
       if (e.cov(i, i) < 0) r.fail("negative variance in column " + std::to_string(variance_column[i]));
     }
     out.push_back(e);
-  });
+  }, older);
   return out;
 }
 
@@ -268,7 +278,7 @@ void put_two_vec3(std::string& s, TimeNs t, const Vec3& a, const Vec3& b) {
 
 template <>
 struct Format<RadarScan> {
-  static std::string header() { return header_line(kRadarHeader); }
+  static std::string header(VectorKind) { return header_line(kRadarHeader); }
   static void rows(std::string& s, const RadarScan& sc, const std::string& file) {
     if (sc.doppler.size() != sc.size() || (!sc.snr_db.empty() && sc.snr_db.size() != sc.size()))
       throw InputError(file, "", "scan at t_ns " + std::to_string(sc.t) + " has mismatched field sizes");
@@ -286,19 +296,19 @@ struct Format<RadarScan> {
 
 template <>
 struct Format<ImuSample> {
-  static std::string header() { return header_line(kImuHeader); }
+  static std::string header(VectorKind) { return header_line(kImuHeader); }
   static void rows(std::string& s, const ImuSample& m, const std::string&) { put_two_vec3(s, m.t, m.gyro, m.acc); }
 };
 
 template <>
 struct Format<TwistSample> {
-  static std::string header() { return header_line(kTwistHeader); }
+  static std::string header(VectorKind) { return header_line(kTwistHeader); }
   static void rows(std::string& s, const TwistSample& w, const std::string&) { put_two_vec3(s, w.t, w.v, w.w); }
 };
 
 template <>
 struct Format<GroundTruthSample> {
-  static std::string header() { return header_line(kGtHeader); }
+  static std::string header(VectorKind) { return header_line(kGtHeader); }
   static void rows(std::string& s, const GroundTruthSample& g, const std::string&) {
     append_int(s, g.t);
     put3(s, g.T_W_B.t);
@@ -311,7 +321,7 @@ struct Format<GroundTruthSample> {
 
 template <>
 struct Format<VectorEstimate> {
-  static std::string header() { return header_line(kVecHeader); }
+  static std::string header(VectorKind kind) { return header_line(vector_header(kind)); }
   static void rows(std::string& s, const VectorEstimate& e, const std::string&) {
     append_int(s, e.t);
     put3(s, e.value);
@@ -323,7 +333,7 @@ struct Format<VectorEstimate> {
 // TUM: seconds with nanosecond digits (exact for any t_ns below 2^53 ns, 104 days).
 template <>
 struct Format<StampedPose> {
-  static std::string header() { return "# t px py pz qx qy qz qw\n"; }
+  static std::string header(VectorKind) { return "# t px py pz qx qy qz qw\n"; }
   static void rows(std::string& s, const StampedPose& p, const std::string&) {
     char buf[32];
     std::snprintf(buf, sizeof(buf), "%lld.%09lld", static_cast<long long>(p.t / kNsPerS),
@@ -338,8 +348,8 @@ struct Format<StampedPose> {
 };
 
 template <class Row>
-void write_all(const fs::path& file, const std::vector<Row>& rows) {
-  TableWriter<Row> w(file);
+void write_all(const fs::path& file, const std::vector<Row>& rows, VectorKind kind = VectorKind::kLinear) {
+  TableWriter<Row> w(file, kind);
   for (const auto& r : rows) w.write(r);
   w.close();
 }
@@ -348,7 +358,7 @@ void write_all(const fs::path& file, const std::vector<Row>& rows) {
 
 template <class Row>
 struct TableWriter<Row>::Impl {
-  explicit Impl(const fs::path& file) : out(file), name(file.string()), buf(Format<Row>::header()) {}
+  Impl(const fs::path& file, VectorKind kind) : out(file), name(file.string()), buf(Format<Row>::header(kind)) {}
   AtomicWriter out;
   std::string name;
   std::string buf;
@@ -356,7 +366,7 @@ struct TableWriter<Row>::Impl {
 };
 
 template <class Row>
-TableWriter<Row>::TableWriter(const fs::path& file) : impl_(std::make_unique<Impl>(file)) {}
+TableWriter<Row>::TableWriter(const fs::path& file, VectorKind kind) : impl_(std::make_unique<Impl>(file, kind)) {}
 template <class Row>
 TableWriter<Row>::~TableWriter() = default;
 
@@ -389,7 +399,9 @@ template class TableWriter<StampedPose>;
 void write_radar_csv(const fs::path& file, const std::vector<RadarScan>& scans) { write_all(file, scans); }
 void write_imu_csv(const fs::path& file, const std::vector<ImuSample>& imu) { write_all(file, imu); }
 void write_groundtruth_csv(const fs::path& file, const std::vector<GroundTruthSample>& gt) { write_all(file, gt); }
-void write_vector_estimates(const fs::path& file, const std::vector<VectorEstimate>& est) { write_all(file, est); }
+void write_vector_estimates(const fs::path& file, const std::vector<VectorEstimate>& est, VectorKind kind) {
+  write_all(file, est, kind);
+}
 void write_twist_csv(const fs::path& file, const std::vector<TwistSample>& twist) { write_all(file, twist); }
 void write_tum(const fs::path& file, const std::vector<StampedPose>& poses) { write_all(file, poses); }
 
@@ -414,7 +426,7 @@ Estimate read_estimate(const fs::path& dir) {
   if (!fs::is_directory(dir)) throw InputError(dir.string(), "", "estimate folder does not exist");
   Estimate e;
   if (fs::exists(dir / "front_linear.csv")) e.front_linear = read_vector_estimates(dir / "front_linear.csv");
-  if (fs::exists(dir / "front_angular.csv")) e.front_angular = read_vector_estimates(dir / "front_angular.csv");
+  if (fs::exists(dir / "front_angular.csv")) e.front_angular = read_vector_estimates(dir / "front_angular.csv", VectorKind::kAngular);
   if (fs::exists(dir / "twist.csv")) e.twist = read_twist_csv(dir / "twist.csv");
   if (fs::exists(dir / "trajectory_tum.txt")) e.trajectory = read_tum(dir / "trajectory_tum.txt");
   if (!e.front_linear && !e.front_angular && !e.twist && !e.trajectory) {

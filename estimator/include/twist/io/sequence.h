@@ -43,14 +43,19 @@ class RadarReader {
   std::unique_ptr<Impl> impl_;
 };
 
+// Which velocity a table of VectorEstimate rows holds: it names the value columns (vx,vy,vz in
+// front_linear.csv, wx,wy,wz in front_angular.csv).
+enum class VectorKind { kLinear, kAngular };
+
 // Any table of this file written row by row as the rows are produced (a radar.csv row is a
 // whole scan): the file is FILE.partial until close() renames it, so a reader never sees half
 // a table under FILE. Rows must come in time order (what the readers check). Row is one of
 // RadarScan, ImuSample, GroundTruthSample, VectorEstimate, TwistSample or StampedPose (TUM).
+// `kind` picks the header of a VectorEstimate table; other rows ignore it.
 template <class Row>
 class TableWriter {
  public:
-  explicit TableWriter(const fs::path& file);
+  explicit TableWriter(const fs::path& file, VectorKind kind = VectorKind::kLinear);
   ~TableWriter();
   void write(const Row& row);
   void close();
@@ -72,10 +77,14 @@ void write_groundtruth_csv(const fs::path& file, const std::vector<GroundTruthSa
 std::vector<StampedPose> read_tum(const fs::path& file);
 void write_tum(const fs::path& file, const std::vector<StampedPose>& poses);
 
-// --- front_linear.csv / front_angular.csv: t_ns,vx,vy,vz,cxx,cxy,cxz,cyy,cyz,czz ---------------
-// NaN marks an unobservable component (e.g. vz of a 2-D radar) and is allowed here.
-std::vector<VectorEstimate> read_vector_estimates(const fs::path& file);
-void write_vector_estimates(const fs::path& file, const std::vector<VectorEstimate>& est);
+// --- front_linear.csv: t_ns,vx,vy,vz,cxx,cxy,cxz,cyy,cyz,czz --------------------------------
+// --- front_angular.csv: t_ns,wx,wy,wz,cxx,cxy,cxz,cyy,cyz,czz --------------------------------
+// NaN marks an unobservable component (e.g. vz of a 2-D radar) and is allowed here. An angular
+// table is also read under the older header t_ns,vx,vy,vz,... (files written before the columns
+// were named w); the numbers are the same.
+std::vector<VectorEstimate> read_vector_estimates(const fs::path& file, VectorKind kind = VectorKind::kLinear);
+void write_vector_estimates(const fs::path& file, const std::vector<VectorEstimate>& est,
+                            VectorKind kind = VectorKind::kLinear);
 
 // --- twist.csv: t_ns,vx,vy,vz,wx,wy,wz (NaN where unobservable) ------------------------------
 std::vector<TwistSample> read_twist_csv(const fs::path& file);
