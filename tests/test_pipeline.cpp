@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "fixtures.h"
+#include "h5_builder.h"
 #include "test_util.h"
 #include "twist/error.h"
 #include "twist/est/event_frontend.h"
@@ -140,7 +141,7 @@ void feed_in_chunks(Pipeline& p, const fs::path& seq, std::size_t chunk, const f
   take();
   fs::create_directories(out);
   io::write_vector_estimates(out / "front_linear.csv", lin);
-  io::write_vector_estimates(out / "front_angular.csv", ang);
+  io::write_vector_estimates(out / "front_angular.csv", ang, io::VectorKind::kAngular);
   io::write_twist_csv(out / "twist.csv", tw);
 }
 
@@ -237,7 +238,7 @@ TEST(Pipeline, EmptyInputsWarnOrRefuseByName) {
   EstimatorSummary s = run_estimator(seq, out, opt);
   EXPECT_TRUE(has(s.warnings, (seq / "events.txt").string() + ": no events")) << ::testing::PrintToString(s.warnings);
   EXPECT_GT(io::read_vector_estimates(out / "front_linear.csv").size(), 5u);
-  EXPECT_TRUE(io::read_vector_estimates(out / "front_angular.csv").empty());
+  EXPECT_TRUE(io::read_vector_estimates(out / "front_angular.csv", io::VectorKind::kAngular).empty());
   EXPECT_GT(io::read_twist_csv(out / "twist.csv").size(), 10u);
   // A radar.csv without detections beside the empty event file: nothing to estimate from.
   io::write_radar_csv(seq / "radar.csv", {});
@@ -255,6 +256,79 @@ TEST(Pipeline, EmptyInputsWarnOrRefuseByName) {
   s = run_estimator(shortseq, shortseq.parent_path() / "est", opt);
   EXPECT_TRUE(has(s.warnings, "less than one knot spacing")) << ::testing::PrintToString(s.warnings);
   EXPECT_LE(s.twist_samples, 1u);
+}
+
+// The progress bar redraws itself with carriage returns: into a log (stderr to a file) it writes
+// nothing, on a terminal (a pseudo-terminal from script(1), in every Debian) it shows. The
+// sequence lasts 3 s, over the bar's 2 s threshold.
+TEST(Pipeline, ProgressBarOnlyOnATerminal) {
+  const fs::path seq = make_radar_sequence("pipe_progress", 3);
+  SequenceInfo info = io::read_sequence_info(seq / "sequence.yaml");
+  info.duration_ns = 3 * kNsPerS;
+  io::write_sequence_info(seq / "sequence.yaml", info);
+  const fs::path dir = seq.parent_path();
+  const std::string args = "twist-estimate --seq " + seq.string() + " --out " + (dir / "est").string();
+  const std::string cmd = std::string(TWIST_BIN_DIR) + "/" + args + " > " + (dir / "out.txt").string() + " 2> " +
+                          (dir / "err.txt").string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << test::slurp(dir / "err.txt");
+  ASSERT_TRUE(fs::exists(dir / "est" / "twist.csv"));
+  EXPECT_EQ(test::slurp(dir / "err.txt").find('\r'), std::string::npos) << test::slurp(dir / "err.txt");
+  EXPECT_EQ(test::slurp(dir / "out.txt").find('\r'), std::string::npos);
+  if (std::system("script --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "no script(1) for a terminal";
+  const std::string tty = "script -qec '" + std::string(TWIST_BIN_DIR) + "/" + args + "' /dev/null > " +
+                          (dir / "tty.txt").string() + " 2>&1 < /dev/null";
+  ASSERT_EQ(std::system(tty.c_str()), 0) << test::slurp(dir / "tty.txt");
+  const std::string shown = test::slurp(dir / "tty.txt");
+  EXPECT_NE(shown.find("\r[#"), std::string::npos) << shown;  // the scans reach 2 s of the 3: the bar to 66%
+  EXPECT_NE(shown.find("66%"), std::string::npos) << shown;
+}
+
+// A sequence folder whose events.h5 is a DSEC file (t in us from t_offset, ms_to_idx) runs as it
+// is, the layout found from the file: the estimate is the one of the same events (times on the
+// microsecond) in the project's layout, byte for byte. Forced to M3ED, the run names the file.
+TEST(Pipeline, DsecEventsFileInASequenceFolderJustWorks) {
+  const fs::path seq = make_radar_event_sequence("pipe_dsec");
+  std::vector<Event> ev = io::read_all_events(seq / "events.h5");
+  const std::int64_t offset_us = 50;  // the events start 50 us after the body clock's 0
+  std::vector<std::uint32_t> t;
+  std::vector<std::uint16_t> x, y;
+  std::vector<std::uint8_t> p;
+  for (auto& e : ev) {
+    e.t = e.t / 1000 * 1000 + offset_us * 1000;
+    t.push_back(static_cast<std::uint32_t>(e.t / 1000 - offset_us));
+    x.push_back(e.x);
+    y.push_back(e.y);
+    p.push_back(e.p > 0 ? 1 : 0);
+  }
+  io::write_events(seq / "events.h5", ev);
+  const fs::path dsec = seq.parent_path() / "dsec";
+  fs::create_directories(dsec);
+  for (const char* f : {"sequence.yaml", "radar.csv"}) fs::copy_file(seq / f, dsec / f);
+  test::H5Builder(dsec / "events.h5").put("/events/t", t).put("/events/x", x).put("/events/y", y).put("/events/p", p)
+      .scalar("/t_offset", offset_us).put("/ms_to_idx", test::ms_index(t));
+  EstimatorOptions opt;
+  opt.progress = false;
+  const fs::path out = seq.parent_path();
+  const EstimatorSummary a = run_estimator(seq, out / "est_twist", opt);
+  const EstimatorSummary b = run_estimator(dsec, out / "est_dsec", opt);
+  EXPECT_EQ(b.events, ev.size());
+  EXPECT_EQ(a.events, b.events);
+  ASSERT_GT(b.angular_estimates, 5u);
+  for (const char* f : {"front_linear.csv", "front_angular.csv", "twist.csv"})
+    EXPECT_EQ(test::slurp(out / "est_dsec" / f), test::slurp(out / "est_twist" / f)) << f;
+  opt.events_format = io::EventsFormat::kM3ed;
+  EXPECT_THROW(
+      {
+        try {
+          run_estimator(dsec, out / "est_m3ed", opt);
+        } catch (const InputError& e) {
+          EXPECT_NE(std::string(e.what()).find((dsec / "events.h5").string() + ":/prophesee/left: group is missing"),
+                    std::string::npos)
+              << e.what();
+          throw;
+        }
+      },
+      InputError);
 }
 
 TEST(Pipeline, ConfigFileErrorsNameTheFile) {

@@ -17,11 +17,25 @@ int main(int argc, char** argv) {
                "print the full configuration (defaults with --config read over them), with comments, and exit");
   app.add_flag("--front-only", no_smoother, "run the front-ends only (no twist.csv)");
   app.add_flag("-q,--quiet", quiet, "print only errors");
+  std::string events_format, events_camera;
+  app.add_option("--events-format", events_format,
+                 "layout of events.h5: auto (found from its datasets), twist, dsec or m3ed (over pipeline.events_format)")
+      ->check(CLI::IsMember({"auto", "twist", "dsec", "m3ed"}));
+  app.add_option("--events-camera", events_camera, "M3ED: the camera group read, left or right (over pipeline.events_camera)")
+      ->check(CLI::IsMember({"left", "right"}));
   CLI11_PARSE(app, argc, argv);
   try {
     twist::est::EstimatorOptions opt;
     if (!config.empty()) opt = twist::est::EstimatorOptions::from_yaml_file(config);
     if (no_smoother) opt.run_smoother = false;
+    using twist::io::EventsFormat;
+    if (!events_format.empty())
+      opt.events_format = events_format == "twist" ? EventsFormat::kTwist
+                          : events_format == "dsec" ? EventsFormat::kDsec
+                          : events_format == "m3ed" ? EventsFormat::kM3ed
+                                                    : EventsFormat::kAuto;
+    if (!events_camera.empty())
+      opt.events_camera = events_camera == "right" ? twist::io::EventCamera::kRight : twist::io::EventCamera::kLeft;
     if (print_config) {
       opt.print(std::cout);
       return 0;

@@ -98,65 +98,296 @@ bool is_h5(const fs::path& f) { return f.extension() == ".h5" || f.extension() =
 }  // namespace
 
 // ------------------------------------------------------------------------------------------
+namespace {
+
+// Whether the link `path` ("/a/b/c") exists; H5Lexists needs every parent to exist first.
+bool link_exists(hid_t file, const std::string& path) {
+  for (std::size_t i = path.find('/', 1);; i = path.find('/', i + 1)) {
+    const std::string part = path.substr(0, i);
+    if (H5Lexists(file, part.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (i == std::string::npos) return true;
+  }
+}
+
+// "/a, /a/b, ..." of every link in the file (the first 16), for the error that none fits.
+std::string file_contents(hid_t file) {
+  struct Acc {
+    std::vector<std::string> names;
+    std::size_t total = 0;
+  } acc;
+  auto cb = [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
+    auto* a = static_cast<Acc*>(data);
+    if (a->names.size() < 16) a->names.push_back(std::string("/") + name);
+    ++a->total;
+    return 0;
+  };
+  H5Lvisit(file, H5_INDEX_NAME, H5_ITER_INC, cb, &acc);
+  if (acc.total == 0) return "nothing";
+  std::string s;
+  for (const auto& n : acc.names) s += (s.empty() ? "" : ", ") + n;
+  if (acc.total > acc.names.size()) s += " and " + std::to_string(acc.total - acc.names.size()) + " more";
+  return s;
+}
+
+const char* format_name(EventsFormat f) {
+  switch (f) {
+    case EventsFormat::kTwist: return "twist";
+    case EventsFormat::kDsec: return "DSEC";
+    case EventsFormat::kM3ed: return "M3ED";
+    default: return "auto";
+  }
+}
+
+// Where a layout keeps its datasets, and how its times read.
+struct Layout {
+  EventsFormat format = EventsFormat::kTwist;
+  std::string group = "/events";  // holds t, x, y, p
+  std::string ms_index;           // index of the first event of each millisecond; empty if none
+  std::string offset;             // int64 us added to every t; empty if none
+  std::int64_t ns_per_tick = 1;   // 1: t in ns; 1000: t in us
+};
+
+const char* const kLayouts =
+    "twist: /events/{t,x,y,p} with t int64 ns; DSEC: /events/{t,x,y,p} with t in us, /t_offset and "
+    "/ms_to_idx; M3ED: /prophesee/left|right/{t,x,y,p} with t in us and ms_map_idx";
+
+Layout find_layout(hid_t file, const std::string& name, const EventFileOptions& opt) {
+  EventsFormat f = opt.format;
+  if (f == EventsFormat::kAuto) {
+    if (link_exists(file, "/prophesee")) {
+      f = EventsFormat::kM3ed;
+    } else if (link_exists(file, "/events")) {
+      f = link_exists(file, "/t_offset") || link_exists(file, "/ms_to_idx") ? EventsFormat::kDsec : EventsFormat::kTwist;
+    } else {
+      throw InputError(name, "", std::string("no event datasets of a known layout (") + kLayouts + "); the file holds " +
+                                     file_contents(file));
+    }
+  }
+  Layout l;
+  l.format = f;
+  if (f == EventsFormat::kDsec) {
+    l.ns_per_tick = 1000;
+    if (link_exists(file, "/t_offset")) l.offset = "/t_offset";
+    if (link_exists(file, "/ms_to_idx")) l.ms_index = "/ms_to_idx";
+  } else if (f == EventsFormat::kM3ed) {
+    l.ns_per_tick = 1000;
+    l.group = std::string("/prophesee/") + (opt.camera == EventCamera::kRight ? "right" : "left");
+    if (link_exists(file, l.group + "/ms_map_idx")) l.ms_index = l.group + "/ms_map_idx";
+  }
+  if (!link_exists(file, l.group)) {
+    throw InputError(name, l.group, std::string("group is missing (reading the ") + format_name(f) +
+                                        " layout); the file holds " + file_contents(file));
+  }
+  return l;
+}
+
+// A dataset's filters that this libhdf5 cannot run (DSEC compresses with Blosc, 32001): named
+// before a read fails with nothing better than "read error".
+void check_filters(hid_t ds, const std::string& name, const std::string& path) {
+  const hid_t dcpl = H5Dget_create_plist(ds);
+  const int n = H5Pget_nfilters(dcpl);
+  for (int i = 0; i < n; ++i) {
+    unsigned flags = 0, cfg = 0;
+    size_t nvals = 0;
+    char fname[64] = "";
+    const H5Z_filter_t id = H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &nvals, nullptr, sizeof fname, fname, &cfg);
+    if (id >= 0 && H5Zfilter_avail(id) <= 0) {
+      H5Pclose(dcpl);
+      throw InputError(name, path, "compressed with HDF5 filter " + std::to_string(id) +
+                                       (id == 32001 ? " (Blosc)" : fname[0] ? std::string(" (") + fname + ")" : std::string()) +
+                                       ", which this libhdf5 cannot load: install its HDF5 plugin (Debian: "
+                                       "hdf5-filter-plugin-blosc-serial for Blosc) or set HDF5_PLUGIN_PATH");
+    }
+  }
+  H5Pclose(dcpl);
+}
+
+// The extent of a 1-D dataset; a located error otherwise.
+hsize_t extent_1d(hid_t ds, const std::string& name, const std::string& path) {
+  const hid_t space = H5Dget_space(ds);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  hsize_t dim = 0;
+  if (rank == 1) H5Sget_simple_extent_dims(space, &dim, nullptr);
+  H5Sclose(space);
+  if (rank != 1) throw InputError(name, path, "dataset must be one-dimensional");
+  return dim;
+}
+
+struct IntType {
+  bool integer = false;
+  size_t size = 0;
+  bool is_signed = false;
+};
+IntType int_type(hid_t ds) {
+  const hid_t type = H5Dget_type(ds);
+  IntType t{H5Tget_class(type) == H5T_INTEGER, H5Tget_size(type), H5Tget_sign(type) == H5T_SGN_2};
+  H5Tclose(type);
+  return t;
+}
+
+}  // namespace
+
 struct EventReader::Impl {
   std::string name;
   int width = 0, height = 0;
+  EventFileOptions opt;
   TimeNs last_t = -1;
   // txt
   std::unique_ptr<LineReader> txt;
   // h5
+  Layout layout;
   hid_t file = -1;
   hid_t ds[4] = {-1, -1, -1, -1};
+  hid_t ms_ds = -1;              // the millisecond index, when the layout has one
   hsize_t n = 0, pos = 0;
+  std::int64_t offset = 0;       // t_offset, in the file's ticks
+  bool p_signed = false;         // p stored as int8 (M3ED) rather than uint8
   std::vector<std::int64_t> bt;
   std::vector<std::uint16_t> bx, by;
   std::vector<std::uint8_t> bp;
+  // The millisecond index, checked as the events pass: entry m must be the index of the first
+  // event whose t (before t_offset, in us) is at or after m ms. Read in slices of kMsSlice.
+  static constexpr hsize_t kMsSlice = 1 << 14;
+  // Entries after the last event's millisecond (each = the event count) accepted: DSEC writes one
+  // closing entry; more than a second of them is not an index of these events.
+  static constexpr hsize_t kMsTrailing = 1000;
+  hsize_t ms_len = 0, ms_next = 0, ms_off = 0;
+  std::vector<std::int64_t> ms_buf;
 
   ~Impl() {
     if (file < 0) return;
     QuietHdf5 quiet(name);
-    for (hid_t d : ds)
+    close_h5();
+  }
+  void close_h5() {
+    for (hid_t& d : ds) {
       if (d >= 0) H5Dclose(d);
-    H5Fclose(file);
+      d = -1;
+    }
+    if (ms_ds >= 0) H5Dclose(ms_ds);
+    ms_ds = -1;
+    if (file >= 0) H5Fclose(file);
+    file = -1;
   }
 
+  std::string path_of(const char* dataset) const { return layout.group + "/" + dataset; }
   [[noreturn]] void fail_h5(const char* dataset, hsize_t index, const std::string& problem) const {
-    throw InputError(name, std::string("/events/") + dataset + "[" + std::to_string(index) + "]", problem);
+    throw InputError(name, path_of(dataset) + "[" + std::to_string(index) + "]", problem);
+  }
+  [[noreturn]] void fail_ms(hsize_t m, const std::string& problem) const {
+    throw InputError(name, layout.ms_index + "[" + std::to_string(m) + "]", problem);
+  }
+
+  hid_t open_dataset(const std::string& path) {
+    if (!link_exists(file, path)) {
+      throw InputError(name, path, std::string("dataset is missing (reading the ") + format_name(layout.format) +
+                                       " layout); the file holds " + file_contents(file));
+    }
+    const hid_t d = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
+    if (d < 0) throw InputError(name, path, "cannot open dataset");
+    check_filters(d, name, path);
+    return d;
   }
 
   void open_h5() {
     QuietHdf5 quiet(name);
     file = H5Fopen(name.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (file < 0) throw InputError(name, "", "not a readable HDF5 file");
-    const hid_t ref_types[4] = {H5T_NATIVE_INT64, H5T_NATIVE_UINT16, H5T_NATIVE_UINT16, H5T_NATIVE_UINT8};
+    layout = find_layout(file, name, opt);
+    const bool twist = layout.format == EventsFormat::kTwist;
     for (int i = 0; i < 4; ++i) {
-      const std::string path = std::string("/events/") + kNames[i];
-      if (H5Lexists(file, "/events", H5P_DEFAULT) <= 0) throw InputError(name, "/events", "group /events is missing");
-      if (H5Lexists(file, path.c_str(), H5P_DEFAULT) <= 0) throw InputError(name, path, "dataset is missing");
-      ds[i] = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
-      if (ds[i] < 0) throw InputError(name, path, "cannot open dataset");
-      const hid_t type = H5Dget_type(ds[i]);
-      const bool integer = H5Tget_class(type) == H5T_INTEGER;
-      const size_t size = H5Tget_size(type);
-      const H5T_sign_t sign = H5Tget_sign(type);
-      H5Tclose(type);
-      const bool want_signed = i == 0;
-      if (!integer || size != H5Tget_size(ref_types[i]) || (sign == H5T_SGN_2) != want_signed) {
-        throw InputError(name, path, std::string("wrong type, expected ") + (i == 0 ? "int64" : i == 3 ? "uint8" : "uint16"));
+      const std::string path = path_of(kNames[i]);
+      ds[i] = open_dataset(path);
+      const IntType t = int_type(ds[i]);
+      bool ok = t.integer;
+      const char* want = "";
+      if (i == 0) {
+        // twist: int64 ns. DSEC and M3ED: any integer of us (uint32 in DSEC, int64 or uint64 in M3ED).
+        ok = ok && (twist ? t.size == 8 && t.is_signed : t.size <= 8);
+        want = twist ? "int64 (ns; a DSEC file has /t_offset and /ms_to_idx beside /events)" : "an integer (us)";
+      } else if (i < 3) {
+        ok = ok && t.size == 2 && !t.is_signed;
+        want = "uint16";
+      } else {
+        ok = ok && t.size == 1 && (!twist || !t.is_signed);
+        want = twist ? "uint8" : "uint8 or int8";
+        p_signed = t.is_signed;
       }
-      const hid_t space = H5Dget_space(ds[i]);
-      if (H5Sget_simple_extent_ndims(space) != 1) {
-        H5Sclose(space);
-        throw InputError(name, path, "dataset must be one-dimensional");
-      }
-      hsize_t dim = 0;
-      H5Sget_simple_extent_dims(space, &dim, nullptr);
-      H5Sclose(space);
+      if (!ok) throw InputError(name, path, std::string("wrong type, expected ") + want);
+      const hsize_t dim = extent_1d(ds[i], name, path);
       if (i == 0) {
         n = dim;
       } else if (dim != n) {
-        throw InputError(name, path, "has " + std::to_string(dim) + " entries but /events/t has " + std::to_string(n));
+        throw InputError(name, path, "has " + std::to_string(dim) + " entries but " + path_of("t") + " has " + std::to_string(n));
       }
+    }
+    offset = 0;
+    if (!layout.offset.empty()) {
+      const hid_t d = open_dataset(layout.offset);
+      const hid_t space = H5Dget_space(d);
+      const hssize_t count = H5Sget_simple_extent_npoints(space);
+      H5Sclose(space);
+      const bool ok = int_type(d).integer && count == 1 && H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &offset) >= 0;
+      H5Dclose(d);
+      if (!ok) throw InputError(name, layout.offset, "must be one integer (us added to every t)");
+    }
+    if (!layout.ms_index.empty()) {
+      ms_ds = open_dataset(layout.ms_index);
+      if (!int_type(ms_ds).integer) throw InputError(name, layout.ms_index, "wrong type, expected an integer index");
+      ms_len = extent_1d(ms_ds, name, layout.ms_index);
+      check_ms_length();
+    }
+  }
+
+  // The index has an entry for the millisecond of every event (the last event's included) and
+  // at most kMsTrailing after it: its length, checked from the last time alone.
+  void check_ms_length() {
+    std::int64_t last_ms = -1;
+    if (n > 0) {
+      std::vector<std::int64_t> last;
+      read_slab(0, H5T_NATIVE_INT64, n - 1, 1, last);
+      if (last[0] >= 0) last_ms = last[0] / 1000;
+    }
+    const std::string events = "the last event (" + path_of("t") + "[" + std::to_string(n ? n - 1 : 0) + "]) is in ms " +
+                               std::to_string(last_ms);
+    if (static_cast<std::int64_t>(ms_len) < last_ms + 1)
+      throw InputError(name, layout.ms_index, "has " + std::to_string(ms_len) + " entries (ms 0 to " +
+                                                  std::to_string(static_cast<std::int64_t>(ms_len) - 1) + ") but " + events);
+    if (ms_len > static_cast<hsize_t>(last_ms + 1) + kMsTrailing)
+      throw InputError(name, layout.ms_index, "has " + std::to_string(ms_len) + " entries but " + events +
+                                                  ": it does not index these events");
+  }
+
+  std::int64_t ms_entry(hsize_t m) {
+    if (m < ms_off || m >= ms_off + ms_buf.size()) {
+      const hsize_t cnt = std::min(kMsSlice, ms_len - m);
+      ms_buf.resize(cnt);
+      const herr_t err = on_slab(ms_ds, m, cnt, [&](hid_t mspace, hid_t fspace) {
+        return H5Dread(ms_ds, H5T_NATIVE_INT64, mspace, fspace, H5P_DEFAULT, ms_buf.data());
+      });
+      if (err < 0) fail_ms(m, "read error");
+      ms_off = m;
+    }
+    return ms_buf[m - ms_off];
+  }
+  // Event `idx` has the raw time `t` (us, before t_offset): the entries of every millisecond it
+  // reaches must point at it.
+  void check_ms(std::int64_t t, hsize_t idx) {
+    while (ms_next < ms_len && t >= 0 && static_cast<std::int64_t>(ms_next) <= t / 1000) {
+      const std::int64_t v = ms_entry(ms_next);
+      if (v != static_cast<std::int64_t>(idx))
+        fail_ms(ms_next, "is " + std::to_string(v) + " but the first event at or after " + std::to_string(ms_next) +
+                             " ms is " + path_of("t") + "[" + std::to_string(idx) + "] = " + std::to_string(t) + " us");
+      ++ms_next;
+    }
+  }
+  // After the last event: the remaining entries point past it.
+  void check_ms_end() {
+    for (; ms_next < ms_len; ++ms_next) {
+      const std::int64_t v = ms_entry(ms_next);
+      if (v != static_cast<std::int64_t>(n))
+        fail_ms(ms_next, "is " + std::to_string(v) + " but no event is at or after " + std::to_string(ms_next) +
+                             " ms (the entry must be the event count, " + std::to_string(n) + ")");
     }
   }
 
@@ -178,17 +409,24 @@ struct EventReader::Impl {
   void reopen() {
     {
       QuietHdf5 quiet(name);
-      for (hid_t& d : ds) {
-        if (d >= 0) H5Dclose(d);
-        d = -1;
-      }
-      H5Fclose(file);
-      file = -1;
+      close_h5();
     }
-    const hsize_t had = n;
+    const hsize_t had = n, had_ms = ms_len;
+    const std::int64_t had_offset = offset;
     open_h5();
-    if (n != had) throw InputError(name, "", "the file changed while it was read");
+    if (n != had || ms_len != had_ms || offset != had_offset) throw InputError(name, "", "the file changed while it was read");
+    ms_buf.clear();  // read again through the new handle
     reads_since_open = 0;
+  }
+
+  // The time of event `idx` in ns from its raw value (the file's ticks).
+  TimeNs to_ns(std::int64_t raw, hsize_t idx) const {
+    if (layout.ns_per_tick == 1) return raw;
+    std::int64_t s = 0, ns = 0;
+    if (__builtin_add_overflow(raw, offset, &s) || __builtin_mul_overflow(s, layout.ns_per_tick, &ns))
+      fail_h5("t", idx, "t = " + std::to_string(raw) + " us + t_offset " + std::to_string(offset) +
+                            " us is beyond the int64 nanosecond range");
+    return ns;
   }
 
   bool read_h5(std::vector<Event>& out, std::size_t max) {
@@ -200,20 +438,23 @@ struct EventReader::Impl {
     read_slab(0, H5T_NATIVE_INT64, pos, cnt, bt);
     read_slab(1, H5T_NATIVE_UINT16, pos, cnt, bx);
     read_slab(2, H5T_NATIVE_UINT16, pos, cnt, by);
-    read_slab(3, H5T_NATIVE_UINT8, pos, cnt, bp);
+    read_slab(3, p_signed ? H5T_NATIVE_INT8 : H5T_NATIVE_UINT8, pos, cnt, bp);
     out.resize(cnt);
     for (hsize_t k = 0; k < cnt; ++k) {
       const hsize_t idx = pos + k;
-      const TimeNs t = bt[k];
-      if (t < 0) fail_h5("t", idx, "negative timestamp " + std::to_string(t));
+      const TimeNs t = to_ns(bt[k], idx);
+      if (t < 0) fail_h5("t", idx, "negative timestamp " + std::to_string(t) + (layout.ns_per_tick == 1 ? "" : " ns"));
       if (t < last_t) fail_h5("t", idx, "timestamp " + std::to_string(t) + " is before the previous one (" + std::to_string(last_t) + "): events must be sorted");
       if (width > 0 && bx[k] >= width) fail_h5("x", idx, "x = " + std::to_string(bx[k]) + " is outside the sensor (width " + std::to_string(width) + ")");
       if (height > 0 && by[k] >= height) fail_h5("y", idx, "y = " + std::to_string(by[k]) + " is outside the sensor (height " + std::to_string(height) + ")");
-      if (bp[k] > 1) fail_h5("p", idx, "polarity " + std::to_string(bp[k]) + " is not 0 or 1");
+      const int p = p_signed ? static_cast<int>(static_cast<std::int8_t>(bp[k])) : bp[k];
+      if (p != 0 && p != 1) fail_h5("p", idx, "polarity " + std::to_string(p) + " is not 0 or 1");
+      if (ms_ds >= 0) check_ms(bt[k], idx);
       last_t = t;
-      out[k] = {t, bx[k], by[k], static_cast<std::int8_t>(bp[k] ? 1 : -1)};
+      out[k] = {t, bx[k], by[k], static_cast<std::int8_t>(p ? 1 : -1)};
     }
     pos += cnt;
+    if (pos == n && ms_ds >= 0) check_ms_end();
     return true;
   }
 
@@ -239,14 +480,19 @@ struct EventReader::Impl {
   }
 };
 
-EventReader::EventReader(const fs::path& file, int width, int height) : impl_(std::make_unique<Impl>()) {
+EventReader::EventReader(const fs::path& file, int width, int height, const EventFileOptions& opt)
+    : impl_(std::make_unique<Impl>()) {
   impl_->name = file.string();
   impl_->width = width;
   impl_->height = height;
+  impl_->opt = opt;
   if (!fs::exists(file)) throw InputError(impl_->name, "", "file does not exist");
   if (is_h5(file)) {
     impl_->open_h5();
   } else {
+    if (opt.format == EventsFormat::kDsec || opt.format == EventsFormat::kM3ed)
+      throw InputError(impl_->name, "", std::string("the events format is ") + format_name(opt.format) +
+                                            " (an HDF5 layout) but this is a text file (.h5 or .hdf5 is HDF5)");
     impl_->txt = std::make_unique<LineReader>(file, ' ');
   }
 }
@@ -260,6 +506,7 @@ bool EventReader::read(std::vector<Event>& out, std::size_t max) {
 }
 
 std::int64_t EventReader::size() const { return impl_->txt ? -1 : static_cast<std::int64_t>(impl_->n); }
+EventsFormat EventReader::format() const { return impl_->txt ? EventsFormat::kTwist : impl_->layout.format; }
 
 // ------------------------------------------------------------------------------------------
 struct EventWriter::Impl {
@@ -410,8 +657,8 @@ void EventWriter::close() {
 
 std::uint64_t EventWriter::count() const { return impl_->count + impl_->bt.size(); }
 
-std::vector<Event> read_all_events(const fs::path& file, int width, int height) {
-  EventReader r(file, width, height);
+std::vector<Event> read_all_events(const fs::path& file, int width, int height, const EventFileOptions& opt) {
+  EventReader r(file, width, height, opt);
   std::vector<Event> all, chunk;
   while (r.read(chunk)) all.insert(all.end(), chunk.begin(), chunk.end());
   return all;

@@ -2,8 +2,11 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <optional>
@@ -20,9 +23,13 @@ namespace {
 
 using Clock = WallClock;
 
+// A bar on stderr for sequences longer than 2 s, redrawn in place with carriage returns: only
+// when stderr is a terminal, so that a log (stderr to a file or a pipe) gets none of its 100
+// updates.
 class Progress {
  public:
-  Progress(bool on, TimeNs t0, TimeNs t1) : on_(on && t1 - t0 > 2 * kNsPerS), t0_(t0), t1_(t1) {}
+  Progress(bool on, TimeNs t0, TimeNs t1)
+      : on_(on && t1 - t0 > 2 * kNsPerS && isatty(fileno(stderr))), t0_(t0), t1_(t1) {}
   void show(TimeNs t) {
     if (!on_) return;
     const int pct = static_cast<int>(100.0 * static_cast<double>(t - t0_) / std::max<TimeNs>(1, t1_ - t0_));
@@ -77,8 +84,14 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .value("radar_only_angular_prior", &S::radar_only_angular_prior, "rad/s",
              "without a camera: prior sigma of w_B over each second (0: off)", io::ge(0))
       .value("event_chunk", &S::event_chunk, "", "events read per chunk (bounds memory)", io::ge(1))
+      .choice("events_format", &S::events_format,
+              {{"auto", io::EventsFormat::kAuto}, {"twist", io::EventsFormat::kTwist}, {"dsec", io::EventsFormat::kDsec},
+               {"m3ed", io::EventsFormat::kM3ed}},
+              "layout of events.h5 (auto: found from its datasets)")
+      .choice("events_camera", &S::events_camera, {{"left", io::EventCamera::kLeft}, {"right", io::EventCamera::kRight}},
+              "M3ED: the camera group /prophesee/<name>")
       .value("seed", &S::seed, "", "RANSAC seed; scan k uses seed + k")
-      .value("progress", &S::progress, "", "progress bar on stderr for long sequences");
+      .value("progress", &S::progress, "", "progress bar on stderr (when a terminal) for sequences over 2 s");
   static const io::Fields<S> f = io::Fields<S>()
       .section("pipeline", pipeline, "what runs")
       .section("radar", &S::radar, RadarEgoOptions::fields(), "radar front-end (per scan)")
@@ -216,7 +229,8 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
   std::optional<io::EventReader> events;
   if (opt.use_events && !paths.events.empty()) {
     if (!info.camera) throw InputError(paths.yaml.string(), "", "an event file exists but sequence.yaml has no camera");
-    events.emplace(paths.events, info.camera->width, info.camera->height);
+    events.emplace(paths.events, info.camera->width, info.camera->height,
+                   io::EventFileOptions{opt.events_format, opt.events_camera});
   }
   if (!radar && !events) {
     throw InputError(paths.dir.string(), "", "nothing to estimate from: no radar.csv and no events (or both disabled)");
@@ -228,7 +242,7 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const fs::path& out
   // --- outputs: written as produced; only complete files, only what the sequence can give ---
   EstimateFiles files;
   files.linear.emplace(out_dir / "front_linear.csv");
-  files.angular.emplace(out_dir / "front_angular.csv");
+  files.angular.emplace(out_dir / "front_angular.csv", io::VectorKind::kAngular);
   files.twist.emplace(out_dir / "twist.csv");
   files.trajectory.emplace(out_dir / "trajectory_tum.txt");
   Progress progress(opt.progress && log, 0, std::max<TimeNs>(info.duration_ns, 1));

@@ -1,7 +1,9 @@
 // twist-gen: writes synthetic sequences (DESIGN section 4), one or a shard of a manifest.
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -13,9 +15,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Redrawn in place with carriage returns: only when stderr is a terminal, never into a log.
 class Bar {
  public:
-  explicit Bar(bool on) : on_(on) {}
+  explicit Bar(bool on) : on_(on && isatty(fileno(stderr))) {}
   void operator()(double f) {
     if (!on_) return;
     const int pct = static_cast<int>(100 * std::clamp(f, 0.0, 1.0));

@@ -11,6 +11,7 @@ set(TWIST_FUZZ_SECONDS 60 CACHE STRING "seconds of fuzzing per target (TWIST_FUZ
 # events.h5 seeds are binary and large (HDF5 chunks): written at build time, not kept in git.
 add_executable(make_events_h5_seed ${CMAKE_CURRENT_SOURCE_DIR}/make_events_h5_seed.cpp)
 target_link_libraries(make_events_h5_seed PRIVATE twist_io)
+target_include_directories(make_events_h5_seed PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # tests/h5_builder.h
 set(_h5_seeds ${CMAKE_BINARY_DIR}/fuzz_seeds/events_h5)
 add_custom_command(OUTPUT ${_h5_seeds}/seed_20.h5 COMMAND make_events_h5_seed ${_h5_seeds} DEPENDS make_events_h5_seed)
 add_custom_target(fuzz_seeds ALL DEPENDS ${_h5_seeds}/seed_20.h5)

@@ -26,6 +26,7 @@
 #include "twist/est/radar_ego.h"
 #include "twist/est/smoother.h"
 #include "twist/frames.h"
+#include "twist/io/events.h"
 #include "twist/io/sequence.h"
 #include "twist/kinematics.h"
 
@@ -57,8 +58,10 @@ struct EstimatorOptions {
                                     // second (one radar cannot tell v_B from w_B through its lever
                                     // arm); 0: off
   std::size_t event_chunk = 1 << 18;  // events read per chunk (bounds memory)
+  io::EventsFormat events_format = io::EventsFormat::kAuto;  // layout of events.h5: auto, twist, dsec, m3ed
+  io::EventCamera events_camera = io::EventCamera::kLeft;    // M3ED: /prophesee/left or /prophesee/right
   std::uint64_t seed = 1;           // RANSAC seed; scan k uses seed + k
-  bool progress = true;             // progress bar on stderr for long sequences
+  bool progress = true;             // progress bar on stderr for long sequences (when stderr is a terminal)
   RadarEgoOptions radar;
   EventFrontEndOptions events;
   // The front-ends' outputs hold outliers (a slice whose flows mislead the solver), so the
