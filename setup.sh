@@ -18,6 +18,8 @@ PKGS=(
   libegl-dev libegl1 libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # plots: twist-plot (python/twist/plots.py) under Debian's python3
+  python3-matplotlib python3-numpy
   # robustness: mutated inputs (zzuf); the readers' libFuzzer targets (clang and its runtimes)
   zzuf clang libclang-rt-14-dev
 )

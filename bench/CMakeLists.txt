@@ -1,7 +1,13 @@
 # Metrics, twist-eval, twist-bench and the micro-benchmarks.
 add_library(twist_eval_headers INTERFACE)
 target_include_directories(twist_eval_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-twist_module(NAME twist_eval DIR ${CMAKE_CURRENT_SOURCE_DIR}/src DEPS twist_eval_headers twist_io opencv_core opencv_imgproc opencv_imgcodecs)
+twist_module(NAME twist_eval DIR ${CMAKE_CURRENT_SOURCE_DIR}/src DEPS twist_eval_headers twist_io)
+# The plots: twist-plot (matplotlib), its path baked into twist_eval (TWIST_PLOT overrides it).
+include(${CMAKE_SOURCE_DIR}/python/plots.cmake)
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/src/plot.cpp APPEND PROPERTY COMPILE_DEFINITIONS TWIST_PLOT_SCRIPT="${TWIST_PLOT_SCRIPT}")
+if(TARGET twist-plot)
+  add_dependencies(twist_eval twist-plot)
+endif()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/twist_eval.cpp)
   twist_tool(twist-eval ${CMAKE_CURRENT_SOURCE_DIR}/apps/twist_eval.cpp twist_eval CLI11::CLI11)

@@ -66,7 +66,35 @@ TEST(TwistEvalCli, TableAndJson) {
   EXPECT_NE(j.find("\"coverage\": 1"), std::string::npos) << j;
   EXPECT_EQ(j.find("\"back\""), std::string::npos) << j;      // no twist.csv: absent, not zero
   EXPECT_EQ(j.find("ang_ave"), std::string::npos) << j;       // no front_angular.csv
-  EXPECT_TRUE(fs::exists(dir / "plots" / "linear.png"));
+  // The plots come from twist-plot (matplotlib) when the build configured it, else a warning.
+  if (fs::exists(fs::path(TWIST_BIN_DIR) / "twist-plot")) {
+    for (const char* f : {"linear", "angular", "error", "nees"}) {
+      EXPECT_TRUE(fs::exists(dir / "plots" / (std::string(f) + ".png"))) << f << "\n" << out;
+      EXPECT_TRUE(fs::exists(dir / "plots" / (std::string(f) + ".svg"))) << f;
+    }
+    EXPECT_NE(out.find("plot: " + (dir / "plots" / "linear.svg").string()), std::string::npos) << out;
+  } else {
+    EXPECT_NE(out.find("twist-eval: warning: no plots written"), std::string::npos) << out;
+  }
+}
+
+// Without the plot script (TWIST_PLOT naming none): a warning, the metrics still written, exit 0.
+TEST(TwistEvalCli, MissingPlotScriptWarnsAndKeepsTheMetrics) {
+  const auto dir = make_sequence("cli_noplot");
+  std::string out;
+  const auto json = dir / "m.json";
+  ASSERT_EQ(run("--seq " + (dir / "seq").string() + " --est " + (dir / "est").string() + " --json " + json.string(), &out), 0)
+      << out;
+  setenv("TWIST_PLOT", (dir / "none").c_str(), 1);  // each test case runs in its own process
+  ASSERT_EQ(run("--seq " + (dir / "seq").string() + " --est " + (dir / "est").string() + " --json " +
+                    (dir / "m2.json").string() + " --plots " + (dir / "plots2").string(),
+                &out),
+            0)
+      << out;
+  unsetenv("TWIST_PLOT");
+  EXPECT_NE(out.find("twist-eval: warning: no plots written: " + (dir / "none").string()), std::string::npos) << out;
+  EXPECT_EQ(slurp(dir / "m2.json"), slurp(json));
+  EXPECT_FALSE(fs::exists(dir / "plots2" / "linear.png"));
 }
 
 TEST(TwistEvalCli, BadInputExitsNonZeroNamingTheFile) {

@@ -136,7 +136,7 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
     if (rep.front && rep.front->ang) r[3].ang = rep.front->ang->ave;
     if (rep.back && rep.back->lin) r[4].lin = rep.back->lin->ave;
     if (rep.back && rep.back->ang) r[4].ang = rep.back->ang->ave;
-    eval::write_evaluation_plots(out / "plots" / q.name, gt, io::read_estimate(est / "default"));
+    eval::write_evaluation_plots(out / "plots" / q.name, seq, est / "default", "twist-bench", std::cerr);
     // Plain least squares on the radar.
     est::EstimatorOptions lsq = base;
     lsq.radar_plain_lsq = true;
@@ -204,7 +204,7 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
   };
   write("Linear velocity AVE (m/s)", true);
   write("Angular velocity AVE (rad/s)", false);
-  md << "Plots (estimate against ground truth per axis, error over time): `plots/<sequence>/`.\n";
+  md << "Plots (estimate against ground truth per axis, error over time, NEES): `plots/<sequence>/`.\n";
   io::write_file_atomic(out / "accuracy.md", md.str());
   std::cout << md.str();
   return 0;
@@ -221,8 +221,8 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
   for (std::size_t i = 0; i <= rates.size(); ++i) md << "---|";
   md << "\n";
   json << "{";
-  std::vector<eval::ScalarCurve> curves;
-  const unsigned colours[] = {0x1f77b4, 0xd62728, 0x2ca02c, 0x9467bd, 0xff7f0e, 0x8c564b, 0x17becf, 0x7f7f7f, 0xbcbd22};
+  // One row per sequence and method: what twist-plot draws (stress.svg / .png).
+  std::string csv = "scene,profile,method,rate_rad_s,ang_ave_rad_s,rel_error\n";
   int ci = 0;
   for (const auto& p : profiles) {
     const char* methods[] = {"TE front (general)", "TE front (paper)", "TE back (loose)"};
@@ -270,17 +270,26 @@ int stress(const fs::path& out, double duration, const std::vector<double>& rate
       json << "], \"ang_ave\": [";
       for (std::size_t k = 0; k < rates.size(); ++k) json << (k ? ", " : "") << (std::isfinite(ave[m][k]) ? cell(ave[m][k]) : "null");
       json << "], \"breaks_at\": \"" << breaks << "\"}";
-      curves.push_back({p + " " + methods[m], rates, rel[m], colours[ci % 9]});
-      for (auto& y : curves.back().y) y *= 100;
+      for (std::size_t k = 0; k < rates.size(); ++k) {
+        csv += "room," + p + "," + methods[m] + ",";
+        io::append_double(csv, rates[k]);
+        csv += ',';
+        io::append_double(csv, ave[m][k]);
+        csv += ',';
+        io::append_double(csv, rel[m][k]);
+        csv += '\n';
+      }
       ++ci;
     }
   }
   json << "}\n";
-  md << "\nA method breaks at the first rate where its relative error exceeds 10%. Plot: `stress.png`.\n";
+  md << "\nA method breaks at the first rate where its relative error exceeds 10%. Plot: `stress.svg` / `stress.png` "
+        "(from `stress.csv`).\n";
   fs::create_directories(out);
   io::write_file_atomic(out / "stress.md", md.str());
   io::write_file_atomic(out / "stress.json", json.str());
-  eval::plot_scalar(out / "stress.png", "relative angular error vs peak rate", "rel. error [%]", curves, true);
+  io::write_file_atomic(out / "stress.csv", csv);
+  eval::write_stress_plot(out, out / "stress.csv", "twist-bench", std::cerr);
   std::cout << md.str();
   return 0;
 }

@@ -17,7 +17,9 @@ int main(int argc, char** argv) {
   app.add_option("--seq", seq, "sequence folder (holds groundtruth.csv)")->required();
   app.add_option("--est", est, "estimate folder (front_linear.csv, front_angular.csv, twist.csv, trajectory_tum.txt)")->required();
   app.add_option("--json", json, "also write the metrics as JSON to this file");
-  app.add_option("--plots", plots, "write PNG plots into this folder");
+  app.add_option("--plots", plots,
+                 "write plots (SVG and PNG, matplotlib through twist-plot) into this folder: velocity vs ground truth, "
+                 "error over time, NEES");
   app.add_option("--window", opt.trajectory_window_s, "trajectory alignment window [s]")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
@@ -34,9 +36,8 @@ int main(int argc, char** argv) {
     if (!json.empty()) {
       twist::io::write_file_atomic(json, twist::eval::to_json(report));
     }
-    if (!plots.empty()) {
-      for (const auto& p : twist::eval::write_evaluation_plots(plots, gt, e)) std::cout << "plot: " << p.string() << "\n";
-    }
+    // Without twist-plot (or matplotlib) a warning: the metrics above stand.
+    if (!plots.empty()) twist::eval::write_evaluation_plots(plots, seq, est, "twist-eval", std::cerr);
   } catch (const std::exception& ex) {
     std::cerr << "twist-eval: error: " << ex.what() << "\n";
     return 1;
