@@ -129,6 +129,8 @@ class TwistPlot(unittest.TestCase):
                 for w in rates:
                     rel = 0.01 * (k + 1) * w / 10
                     rows.append(("room", p, m, float(w), rel * 2.0, rel))
+        for w in rates:  # a method that gave no estimate on any sequence
+            rows.append(("room", "spin", "radar only", float(w), float("nan"), float("nan")))
         csv = os.path.join(self.root, "stress.csv")
         write(csv, "scene,profile,method,rate_rad_s,ang_ave_rad_s,rel_error", rows)
         r = run("stress", "--csv", csv, "--out", self.root)
@@ -138,6 +140,7 @@ class TwistPlot(unittest.TestCase):
         for p in ("flip", "spin", "random"):
             for m in ("TE front (general)", "TE front (paper)", "TE back (loose)"):
                 self.assertIn("room / %s / %s" % (p, m), texts)
+        self.assertIn("room / spin / radar only (no finite value)", texts)
         self.assertIn("10% (a method breaks above)", texts)
         self.assertIn("peak angular rate [rad/s] (log)", texts)
         # x ticks: the swept rates; y ticks: evenly spaced by 1, 2, 2.5 or 5 x 10^k, each a multiple

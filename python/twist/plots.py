@@ -308,8 +308,11 @@ def plot_stress(csv, out):
     for (scene, profile, method), pts in sorted(series.items()):
         pts.sort()
         pi, mi = profiles.index(profile), methods.index(method)
+        label = "%s / %s / %s" % (scene, profile, method)
+        if not any(np.isfinite(p[1]) for p in pts):
+            label += " (no finite value)"  # no estimate, or a sequence without rotation: still named
         ax.plot([p[0] for p in pts], [p[1] for p in pts], color=colours[pi % len(colours)], ls=styles[mi % len(styles)],
-                marker=markers[mi % len(markers)], ms=4, label="%s / %s / %s" % (scene, profile, method))
+                marker=markers[mi % len(markers)], ms=4, label=label)
     ax.axhline(10, color="grey", lw=0.8, ls="--", label="10% (a method breaks above)")
     if rates[0] > 0 and rates[-1] / rates[0] >= 10:
         ax.set_xscale("log")
