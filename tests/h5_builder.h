@@ -64,12 +64,15 @@ class H5Builder {
   H5Builder& operator=(const H5Builder&) = delete;
 
   // A 1-D dataset at `path` (parent groups made as needed), chunked as large files are.
+  // `filter` > 0 adds that HDF5 filter as optional (recorded in the dataset even where this
+  // libhdf5 lacks it, e.g. Blosc's 32001 as DSEC's files have it; the data then stay raw).
   template <class T>
-  H5Builder& put(const std::string& path, const std::vector<T>& v) {
+  H5Builder& put(const std::string& path, const std::vector<T>& v, H5Z_filter_t filter = 0) {
     const hsize_t n = v.size(), chunk = 1024, maxdim = H5S_UNLIMITED;
     const hid_t s = H5Screate_simple(1, &n, &maxdim);
     const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(dcpl, 1, &chunk);
+    if (filter > 0) H5Pset_filter(dcpl, filter, H5Z_FLAG_OPTIONAL, 0, nullptr);
     const hid_t d = H5Dcreate2(file_, path.c_str(), H5Type<T>::file(), s, lcpl_, dcpl, H5P_DEFAULT);
     if (n) H5Dwrite(d, H5Type<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
     H5Dclose(d);

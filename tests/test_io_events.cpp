@@ -441,3 +441,19 @@ TEST(IoEvents, BadDsecAndM3edFiles) {
   expect_error([&] { io::EventReader r(dir / "events.txt", 0, 0, {io::EventsFormat::kDsec, io::EventCamera::kLeft}); },
                (dir / "events.txt").string(), "this is a text file");
 }
+
+// DSEC compresses with Blosc (HDF5 filter 32001), a plugin Debian's libhdf5 does not carry: the
+// refusal names the filter and the package, not just "read error". With the filter absent from
+// the file the same events read.
+TEST(IoEvents, UnavailableCompressionFilterIsNamed) {
+  const fs::path f = test::temp_dir("ev_blosc") / "events.h5";
+  const auto raw = random_raw<std::uint32_t, std::uint8_t>(3000, 2, 0, 640, 480);
+  if (H5Zfilter_avail(32001) > 0) GTEST_SKIP() << "this libhdf5 has a Blosc plugin";
+  test::H5Builder(f).put("/events/t", raw.t, 32001).put("/events/x", raw.x).put("/events/y", raw.y).put("/events/p", raw.p)
+      .scalar("/t_offset", std::int64_t{0}).put("/ms_to_idx", test::ms_index(raw.t));
+  expect_error([&] { io::EventReader r(f); }, f.string() + ":/events/t",
+               "compressed with HDF5 filter 32001 (Blosc), which this libhdf5 cannot load: install its HDF5 plugin (Debian: "
+               "hdf5-filter-plugin-blosc-serial");
+  write_dsec(f, raw, 0, test::ms_index(raw.t));
+  expect_exact(f, raw, 0, {}, io::EventsFormat::kDsec, 1 << 20);
+}

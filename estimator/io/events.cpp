@@ -285,7 +285,12 @@ struct EventReader::Impl {
     }
     const hid_t d = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
     if (d < 0) throw InputError(name, path, "cannot open dataset");
-    check_filters(d, name, path);
+    try {
+      check_filters(d, name, path);
+    } catch (...) {
+      H5Dclose(d);  // an open dataset would keep the file open in libhdf5 after H5Fclose
+      throw;
+    }
     return d;
   }
 
