@@ -18,17 +18,16 @@ PKGS=(
   libegl-dev libegl1 libopengl-dev libgl-dev libgl1-mesa-dri libegl-mesa0
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
-  # plots: twist-plot (python/twist/plots.py) under Debian's python3
-  python3-matplotlib python3-numpy
   # robustness: mutated inputs (zzuf); the readers' libFuzzer targets (clang and its runtimes)
   zzuf clang libclang-rt-14-dev
   # ROS 1 bags in twist-convert (rosbag_storage, the standard messages) and the bag tests (ROS's Python)
   librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libtf2-msgs-dev libstd-msgs-dev
   python3-rosbag python3-genmsg python3-genpy python3-sensor-msgs python3-geometry-msgs python3-nav-msgs
-  python3-tf2-msgs python3-std-msgs python3-numpy python3-h5py python3-yaml
-  # Python bindings (python/): pybind11, Debian's interpreter with its headers and numpy; their
-  # tests: pytest, h5py (reads events.h5 independently of the C++ reader)
-  pybind11-dev python3-dev python3-numpy python3-pytest python3-h5py
+  python3-tf2-msgs python3-std-msgs python3-yaml
+  # Python: the bindings (python/: pybind11, Debian's interpreter with its headers, numpy), the
+  # plots (twist-plot: matplotlib), their tests (pytest; h5py reads events.h5 independently of
+  # the C++ reader)
+  pybind11-dev python3-dev python3-numpy python3-matplotlib python3-pytest python3-h5py
 )
 
 if [ "${1:-}" = "--list" ]; then
