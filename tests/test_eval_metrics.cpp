@@ -136,6 +136,50 @@ TEST(EvalMetrics, NeesOfConsistentCovarianceIsItsDimension) {
   EXPECT_GT(nees(est, linear_of(gt)).mean, 10.0);
 }
 
+// The back-end's NEES from twist.csv's 6x6 covariance: its v and w blocks, each against an
+// independent e^T P^-1 e; components whose rows are NaN (unobservable) are left out, and rows
+// without a covariance (an older twist.csv) give no NEES at all.
+TEST(EvalMetrics, BackEndNeesFromTheTwistCovariance) {
+  const auto gt = gt_line(201, 5000000, [](double t) { return Vec3(t, 1, 0); }, [](double t) { return Vec3(0, 0, t); });
+  Mat6 P = Mat6::Zero();
+  P.diagonal() << 0.04, 0.09, 0.01, 0.0004, 0.0009, 0.0016;
+  P(0, 1) = P(1, 0) = 0.006;
+  P(0, 4) = P(4, 0) = 0.001;  // a v-w cross term: not part of either block's NEES
+  P(3, 5) = P(5, 3) = 0.0002;
+  const Vec3 ev(0.1, -0.2, 0.05), ew(0.01, 0.02, -0.03);
+  io::Estimate est;
+  est.twist.emplace();
+  for (const auto& g : gt) est.twist->push_back({g.t, g.v_B + ev, g.w_B + ew, P});
+  Report r = evaluate(gt, est);
+  ASSERT_TRUE(r.back && r.back->lin_nees && r.back->ang_nees);
+  const Mat3 Pv = P.topLeftCorner<3, 3>(), Pw = P.bottomRightCorner<3, 3>();
+  EXPECT_NEAR(r.back->lin_nees->mean, ev.dot(Pv.inverse() * ev), 1e-9);
+  EXPECT_NEAR(r.back->ang_nees->mean, ew.dot(Pw.inverse() * ew), 1e-9);
+  EXPECT_EQ(r.back->lin_nees->samples, gt.size());
+  EXPECT_DOUBLE_EQ(r.back->ang_nees->dof, 3.0);
+  const std::string j = to_json(r);
+  EXPECT_NE(j.find("\"back\": {"), std::string::npos) << j;
+  EXPECT_NE(j.substr(j.find("\"back\"")).find("\"ang_nees\""), std::string::npos) << j;
+
+  // w_z unobservable: NaN value, NaN row and column.
+  for (auto& x : *est.twist) {
+    x.w.z() = nan();
+    x.cov.row(5).setConstant(nan());
+    x.cov.col(5).setConstant(nan());
+  }
+  r = evaluate(gt, est);
+  const Eigen::Matrix2d Pxy = P.block<2, 2>(3, 3);
+  EXPECT_NEAR(r.back->ang_nees->mean, ew.head<2>().dot(Pxy.inverse() * ew.head<2>()), 1e-9);
+  EXPECT_DOUBLE_EQ(r.back->ang_nees->dof, 2.0);
+
+  // No covariance (twist.csv before it had the columns): errors, but no NEES.
+  for (auto& x : *est.twist) x.cov.setConstant(nan());
+  r = evaluate(gt, est);
+  ASSERT_TRUE(r.back && r.back->lin);
+  EXPECT_FALSE(r.back->lin_nees);
+  EXPECT_FALSE(r.back->ang_nees);
+}
+
 TEST(EvalMetrics, UmeyamaRecoversRigidTransform) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-5, 5);

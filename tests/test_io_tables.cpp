@@ -3,6 +3,7 @@
 // Round trips and bad input for sequence.yaml and the CSV / TUM files (DESIGN section 4).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "test_util.h"
@@ -223,6 +224,70 @@ TEST(IoTables, ImuTwistEstimatesAndTumRoundTrip) {
   const auto est = io::read_estimate(dir);
   EXPECT_TRUE(est.front_linear && est.twist && est.trajectory);
   EXPECT_FALSE(est.front_angular);
+}
+
+// twist.csv carries the smoother's 6x6 covariance as 21 upper-triangle columns: read back
+// exact and symmetric (NaN where unknown); a file under the older 7-column header reads with a
+// NaN covariance; a negative variance or a short row is refused at its line.
+TEST(IoTables, TwistCovarianceRoundTripAndTheOlderHeader) {
+  const auto dir = test::temp_dir("twist_cov");
+  std::vector<TwistSample> tw;
+  for (int i = 0; i < 20; ++i) {
+    TwistSample s{1000LL * i, Vec3(1, 2, 3) * i, Vec3(0.5, i == 2 ? nan() : 0.0, -1)};
+    for (int a = 0; a < 6; ++a)
+      for (int b = a; b < 6; ++b) s.cov(a, b) = s.cov(b, a) = (a == b ? 1.0 : 0.1) / (1 + a + b + i) + 1.0 / 3;
+    if (i == 2) s.cov.row(4).setConstant(nan()), s.cov.col(4).setConstant(nan());
+    tw.push_back(s);
+  }
+  io::write_twist_csv(dir / "twist.csv", tw);
+  {
+    std::ifstream in(dir / "twist.csv");
+    std::string header;
+    std::getline(in, header);
+    EXPECT_EQ(header.rfind("t_ns,vx,vy,vz,wx,wy,wz,cvxvx,cvxvy,cvxvz,cvxwx,", 0), 0u) << header;
+    EXPECT_EQ(header.substr(header.size() - 12), ",cwywz,cwzwz") << header;
+    EXPECT_EQ(std::count(header.begin(), header.end(), ','), 27);
+  }
+  const auto back = io::read_twist_csv(dir / "twist.csv");
+  ASSERT_EQ(back.size(), tw.size());
+  for (std::size_t i = 0; i < tw.size(); ++i) {
+    EXPECT_EQ(back[i].t, tw[i].t);
+    for (int a = 0; a < 6; ++a)
+      for (int b = 0; b < 6; ++b) {
+        if (std::isnan(tw[i].cov(a, b))) {
+          EXPECT_TRUE(std::isnan(back[i].cov(a, b)));
+        } else {
+          EXPECT_EQ(back[i].cov(a, b), tw[i].cov(a, b)) << i << " " << a << " " << b;
+        }
+      }
+  }
+
+  write_text(dir / "old.csv", "t_ns,vx,vy,vz,wx,wy,wz\n0,1,2,3,4,5,6\n10,1,2,3,4,5,nan\n");
+  const auto old = io::read_twist_csv(dir / "old.csv");
+  ASSERT_EQ(old.size(), 2u);
+  EXPECT_EQ(old[1].v, Vec3(1, 2, 3));
+  EXPECT_TRUE(std::isnan(old[1].w.z()));
+  EXPECT_TRUE(old[0].cov.array().isNaN().all());
+
+  std::ifstream in(dir / "twist.csv");
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  // Row 1 with cvxvx (column 8) negative.
+  std::vector<std::string> cells;
+  for (std::size_t p = 0, q; p <= row.size(); p = q + 1) {
+    q = row.find(',', p);
+    if (q == std::string::npos) q = row.size();
+    cells.push_back(row.substr(p, q - p));
+  }
+  ASSERT_EQ(cells.size(), 28u);
+  cells[7] = "-1";
+  std::string bad;
+  for (std::size_t k = 0; k < cells.size(); ++k) bad += (k ? "," : "") + cells[k];
+  write_text(dir / "neg.csv", header + "\n" + bad + "\n");
+  expect_error([&] { io::read_twist_csv(dir / "neg.csv"); }, dir / "neg.csv", "2", "negative variance cvxvx");
+  write_text(dir / "short.csv", header + "\n0,1,2,3,4,5,6\n");
+  expect_error([&] { io::read_twist_csv(dir / "short.csv"); }, dir / "short.csv", "2", "28");
 }
 
 // front_angular.csv names its value columns wx,wy,wz (DESIGN section 4); a file under the older

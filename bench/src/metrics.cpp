@@ -217,13 +217,25 @@ Report evaluate(const std::vector<GroundTruthSample>& gt, const io::Estimate& es
     auto has_values = [](const Series& s) {
       return std::any_of(s.v.begin(), s.v.end(), [](const Vec3& x) { return !all_nan(x); });
     };
+    // The smoother's marginal covariance of v (block 0) or w (block 3), when twist.csv has it.
+    auto block = [&](int o) {
+      std::vector<VectorEstimate> b;
+      bool any = false;
+      for (const auto& x : *est.twist) {
+        b.push_back({x.t, o == 0 ? x.v : x.w, x.cov.block<3, 3>(o, o)});
+        any = any || b.back().cov.diagonal().array().isFinite().any();
+      }
+      return any ? std::optional<std::vector<VectorEstimate>>(std::move(b)) : std::nullopt;
+    };
     if (has_values(v)) {
       p.lin = compare(v, gl, opt);
       ptrs.push_back(&v);
+      if (const auto b = block(0)) p.lin_nees = nees(*b, gl, opt);
     }
     if (has_values(w)) {
       p.ang = compare(w, ga, opt);
       ptrs.push_back(&w);
+      if (const auto b = block(3)) p.ang_nees = nees(*b, ga, opt);
     }
     p.coverage = joint_coverage(ptrs);
     r.back = p;
@@ -315,14 +327,18 @@ void print_report(std::ostream& os, const Report& r) {
     axes("back lin", r.back->lin, "m/s");
     axes("back ang", r.back->ang, "rad/s");
   }
+  auto n = [&](const char* name, const std::optional<NeesStats>& s) {
+    if (!s || !s->samples) return;
+    os << "  NEES " << name << ": " << num(s->mean, 3) << " (consistent: " << num(s->lo95, 2) << " .. "
+       << num(s->hi95, 2) << " for " << num(s->dof, 2) << " dof, " << s->samples << " samples)\n";
+  };
   if (r.front) {
-    auto n = [&](const char* name, const std::optional<NeesStats>& s) {
-      if (!s || !s->samples) return;
-      os << "  NEES " << name << ": " << num(s->mean, 3) << " (consistent: " << num(s->lo95, 2) << " .. "
-         << num(s->hi95, 2) << " for " << num(s->dof, 2) << " dof, " << s->samples << " samples)\n";
-    };
     n("front lin", r.front->lin_nees);
     n("front ang", r.front->ang_nees);
+  }
+  if (r.back) {
+    n("back lin", r.back->lin_nees);
+    n("back ang", r.back->ang_nees);
   }
   if (r.trajectory && r.trajectory->windows) {
     os << "  trajectory: " << r.trajectory->windows << " windows of " << num(r.trajectory->window_s, 1)

@@ -35,7 +35,6 @@ namespace twist::est {
 using namespace detail;  // NOLINT(google-build-using-namespace): the parts' own vocabulary
 
 namespace {
-using Mat6 = Eigen::Matrix<double, 6, 6>;
 constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
 }  // namespace
 

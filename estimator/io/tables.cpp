@@ -22,7 +22,18 @@ const std::vector<std::string> kGtHeader = {"t_ns", "px", "py", "pz", "qx", "qy"
 const std::vector<std::string> kVecHeader = {"t_ns", "vx", "vy", "vz", "cxx", "cxy", "cxz", "cyy", "cyz", "czz"};
 const std::vector<std::string> kAngHeader = {"t_ns", "wx", "wy", "wz", "cxx", "cxy", "cxz", "cyy", "cyz", "czz"};
 const std::vector<std::string>& vector_header(VectorKind kind) { return kind == VectorKind::kAngular ? kAngHeader : kVecHeader; }
-const std::vector<std::string> kTwistHeader = {"t_ns", "vx", "vy", "vz", "wx", "wy", "wz"};
+// twist.csv: t_ns, v_B, w_B, then the upper triangle of their 6x6 covariance row by row
+// (cvxvx, cvxvy, ..., cwzwz). Files written before the covariance have the first 7 columns only.
+const char* const kTwistAxes[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
+std::vector<std::string> twist_header() {
+  std::vector<std::string> h = {"t_ns"};
+  for (const char* a : kTwistAxes) h.push_back(a);
+  for (int i = 0; i < 6; ++i)
+    for (int j = i; j < 6; ++j) h.push_back(std::string("c") + kTwistAxes[i] + kTwistAxes[j]);
+  return h;
+}
+const std::vector<std::string> kTwistHeader = twist_header();
+const std::vector<std::string> kTwistHeaderValues = {"t_ns", "vx", "vy", "vz", "wx", "wy", "wz"};
 
 // "a,b,c\n"
 std::string header_line(const std::vector<std::string>& h) {
@@ -47,9 +58,15 @@ class RowReader {
       h.pop_back();
       throw InputError(file.string(), 1, "empty file (expected header " + h + ")");
     }
-    if (older && std::equal(r_.fields().begin(), r_.fields().end(), older->begin(), older->end())) return;
+    if (older && std::equal(r_.fields().begin(), r_.fields().end(), older->begin(), older->end())) {
+      columns_ = older->size();
+      older_ = true;
+      return;
+    }
     r_.expect_header(header);
   }
+  // Whether the file has the older header.
+  bool older() const { return older_; }
   // The next row's time; false at the end of the file.
   bool next(TimeNs& t) {
     if (!r_.next()) return false;
@@ -70,6 +87,7 @@ class RowReader {
   std::size_t columns_;
   Order order_;
   TimeNs last_ = -1;
+  bool older_ = false;
 };
 
 // Calls row(reader, t_ns) for each data line after the header.
@@ -183,22 +201,16 @@ std::vector<RadarScan> read_radar_csv(const fs::path& file, const std::vector<Ra
   return scans;
 }
 
-// Rows "t, a_x, a_y, a_z, b_x, b_y, b_z" of the records {t, a, b}: IMU samples and twists.
-template <class T>
-std::vector<T> read_two_vec3(const fs::path& file, const std::vector<std::string>& header, bool allow_nan, Vec3 T::*a, Vec3 T::*b) {
-  std::vector<T> out;
-  read_rows(file, header, Order::kIncreasing, [&](const LineReader& r, TimeNs t) {
-    T m{};
+std::vector<ImuSample> read_imu_csv(const fs::path& file) {
+  std::vector<ImuSample> out;
+  read_rows(file, kImuHeader, Order::kIncreasing, [&](const LineReader& r, TimeNs t) {
+    ImuSample m;
     m.t = t;
-    m.*a = vec3(r, 1, allow_nan);
-    m.*b = vec3(r, 4, allow_nan);
+    m.gyro = vec3(r, 1);
+    m.acc = vec3(r, 4);
     out.push_back(m);
   });
   return out;
-}
-
-std::vector<ImuSample> read_imu_csv(const fs::path& file) {
-  return read_two_vec3(file, kImuHeader, false, &ImuSample::gyro, &ImuSample::acc);
 }
 
 std::vector<GroundTruthSample> read_groundtruth_csv(const fs::path& file) {
@@ -236,7 +248,25 @@ std::vector<VectorEstimate> read_vector_estimates(const fs::path& file, VectorKi
 }
 
 std::vector<TwistSample> read_twist_csv(const fs::path& file) {
-  return read_two_vec3(file, kTwistHeader, true, &TwistSample::v, &TwistSample::w);
+  std::vector<TwistSample> out;
+  RowReader rows(file, kTwistHeader, Order::kIncreasing, &kTwistHeaderValues);
+  for (TimeNs t = 0; rows.next(t);) {
+    const LineReader& r = rows.line();
+    TwistSample m;
+    m.t = t;
+    m.v = vec3(r, 1, true);
+    m.w = vec3(r, 4, true);
+    if (!rows.older()) {
+      std::size_t c = 7;
+      for (int i = 0; i < 6; ++i)
+        for (int j = i; j < 6; ++j) m.cov(i, j) = m.cov(j, i) = r.get_double(c++, true);
+      for (int i = 0; i < 6; ++i) {
+        if (m.cov(i, i) < 0) r.fail(std::string("negative variance c") + kTwistAxes[i] + kTwistAxes[i]);
+      }
+    }
+    out.push_back(m);
+  }
+  return out;
 }
 
 // TUM: "t px py pz qx qy qz qw", t in seconds, whitespace-separated, '#' comments allowed.
@@ -268,13 +298,6 @@ namespace {
 template <class Row>
 struct Format;
 
-// "t,a_x,a_y,a_z,b_x,b_y,b_z": the row of imu.csv and of twist.csv.
-void put_two_vec3(std::string& s, TimeNs t, const Vec3& a, const Vec3& b) {
-  append_int(s, t);
-  put3(s, a);
-  put3(s, b);
-  s += '\n';
-}
 
 template <>
 struct Format<RadarScan> {
@@ -297,13 +320,25 @@ struct Format<RadarScan> {
 template <>
 struct Format<ImuSample> {
   static std::string header(VectorKind) { return header_line(kImuHeader); }
-  static void rows(std::string& s, const ImuSample& m, const std::string&) { put_two_vec3(s, m.t, m.gyro, m.acc); }
+  static void rows(std::string& s, const ImuSample& m, const std::string&) {
+    append_int(s, m.t);
+    put3(s, m.gyro);
+    put3(s, m.acc);
+    s += '\n';
+  }
 };
 
 template <>
 struct Format<TwistSample> {
   static std::string header(VectorKind) { return header_line(kTwistHeader); }
-  static void rows(std::string& s, const TwistSample& w, const std::string&) { put_two_vec3(s, w.t, w.v, w.w); }
+  static void rows(std::string& s, const TwistSample& w, const std::string&) {
+    append_int(s, w.t);
+    put3(s, w.v);
+    put3(s, w.w);
+    for (int i = 0; i < 6; ++i)
+      for (int j = i; j < 6; ++j) put(s, w.cov(i, j));
+    s += '\n';
+  }
 };
 
 template <>

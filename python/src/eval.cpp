@@ -83,6 +83,16 @@ io::Estimate estimate_of(const pyb::dict& d) {
     e.twist.emplace(t.size());
     for (std::size_t k = 0; k < t.size(); ++k)
       (*e.twist)[k] = TwistSample{t[k], Vec3(c[0][k], c[1][k], c[2][k]), Vec3(c[3][k], c[4][k], c[5][k])};
+    // The covariance is optional here, as in an older twist.csv (then no back-end NEES).
+    if (p->contains("cov") && !(*p)["cov"].is_none()) {
+      const pyb::array cov = pyb::module_::import("numpy").attr("asarray")((*p)["cov"], "float64");
+      if (cov.ndim() != 3 || cov.shape(0) != n || cov.shape(1) != 6 || cov.shape(2) != 6)
+        throw pyb::value_error("est['twist']['cov']: expected shape (" + std::to_string(n) + ", 6, 6)");
+      const auto cc = pyb::array_t<double, pyb::array::c_style | pyb::array::forcecast>::ensure(cov);
+      for (std::size_t k = 0; k < t.size(); ++k)
+        for (int i = 0; i < 6; ++i)
+          for (int j = 0; j < 6; ++j) (*e.twist)[k].cov(i, j) = cc.at(static_cast<pyb::ssize_t>(k), i, j);
+    }
   }
   if (auto p = part("trajectory")) {
     const auto t = column<std::int64_t>((*p)["t_ns"], "est['trajectory']['t_ns']");

@@ -100,9 +100,17 @@ def read_estimate(est):
             out[key] = (c["t_ns"], vec(c, v), C)
     p = os.path.join(est, "twist.csv")
     if os.path.isfile(p):
-        c = read_table(p, [["t_ns", "vx", "vy", "vz", "wx", "wy", "wz"]])
-        out["back_lin"] = (c["t_ns"], vec(c, ["vx", "vy", "vz"]), None)
-        out["back_ang"] = (c["t_ns"], vec(c, ["wx", "wy", "wz"]), None)
+        axes6 = ["vx", "vy", "vz", "wx", "wy", "wz"]
+        c = read_table(p, [["t_ns"] + axes6])
+        # The smoother's 6x6 covariance (cvxvx, cvxvy, ..., cwzwz), absent in older files.
+        C = None
+        pairs = [(i, j) for i in range(6) for j in range(i, 6)]
+        if all("c" + axes6[i] + axes6[j] in c for i, j in pairs):
+            C = np.zeros((len(c["t_ns"]), 6, 6))
+            for i, j in pairs:
+                C[:, i, j] = C[:, j, i] = c["c" + axes6[i] + axes6[j]]
+        out["back_lin"] = (c["t_ns"], vec(c, axes6[:3]), None if C is None else C[:, :3, :3])
+        out["back_ang"] = (c["t_ns"], vec(c, axes6[3:]), None if C is None else C[:, 3:, 3:])
     if not out:
         raise InputError("%s: no estimate file (front_linear.csv, front_angular.csv, twist.csv)" % est)
     return out
@@ -184,7 +192,7 @@ def error_norm(est, gt):
 
 
 def nees(est, gt):
-    """e^T C^-1 e of each front-end estimate over its observable components (finite value and
+    """e^T C^-1 e of each estimate over its observable components (finite value and
     positive variance), ground truth interpolated at its time; and the number of components."""
     t, v, C = est
     g = interpolate(gt[0], gt[1], t)
@@ -245,8 +253,10 @@ def plot_eval(seq, est_dir, out):
     axes[-1].set_xlabel(xlabel)
     save(fig, out, "error", written)
 
-    # NEES of the front-ends' covariances.
-    fronts = [(k, g, n) for k, g, n in (("front_lin", gl, "linear (radar)"), ("front_ang", ga, "angular (events)")) if k in est]
+    # NEES of the front-ends' covariances, and of the smoother's where twist.csv has them.
+    fronts = [(k, g, n) for k, g, n in (("front_lin", gl, "linear (radar)"), ("front_ang", ga, "angular (events)"),
+                                        ("back_lin", gl, "linear (smoother)"), ("back_ang", ga, "angular (smoother)"))
+              if k in est and est[k][2] is not None]
     if fronts:
         fig, axes = plt.subplots(len(fronts), 1, figsize=(9, 3.2 * len(fronts)), sharex=True, squeeze=False)
         axes = axes[:, 0]
@@ -260,9 +270,9 @@ def plot_eval(seq, est_dir, out):
                 ax.plot((t - t0) * 1e-9, val, ".", ms=3, color="tab:blue",
                         label="NEES %s, mean %.2f (%d samples)" % (name, val.mean(), len(val)))
                 inside = np.mean((val >= lo) & (val <= hi)) * 100
-                ax.set_title("NEES of the %s front-end: %.0f%% of samples in the band" % (name, inside))
+                ax.set_title("NEES, %s: %.0f%% of samples in the band" % (name, inside))
             else:
-                ax.set_title("NEES of the %s front-end: no sample covered by ground truth" % name)
+                ax.set_title("NEES, %s: no sample covered by ground truth" % name)
             ax.set_yscale("log")
             ax.set_ylabel("NEES [-] (log)")
             nice_axis(ax)

@@ -15,6 +15,7 @@ using TimeNs = std::int64_t;
 using Vec2 = Eigen::Vector2d;
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
+using Mat6 = Eigen::Matrix<double, 6, 6>;  // a twist's covariance, order (v, w)
 using Quat = Eigen::Quaterniond;
 
 constexpr TimeNs kNsPerS = 1000000000;
@@ -88,11 +89,14 @@ struct VectorEstimate {
   Mat3 cov = Mat3::Zero();
 };
 
-// A row of twist.csv: the smoother's v_B and w_B. NaN where unobservable.
+// A row of twist.csv: the smoother's v_B and w_B, NaN where unobservable, with their joint
+// covariance (order v, w; NaN where unknown: a file written before it had the columns, or the
+// rows and columns of an unobservable component).
 struct TwistSample {
   TimeNs t = 0;
   Vec3 v = Vec3::Zero();
   Vec3 w = Vec3::Zero();
+  Mat6 cov = Mat6::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 // A row of a TUM trajectory file (T_W_B).

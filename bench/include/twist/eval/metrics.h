@@ -41,7 +41,7 @@ struct ErrorStats {
 // Errors of `est` at the times of `gt`; components NaN in the estimate are left out of |e|.
 ErrorStats compare(const Series& est, const Series& gt, const EvalOptions& opt = {});
 
-// Normalised estimation error squared of a front-end's covariances: e^T P^-1 e over the
+// Normalised estimation error squared of an estimate's covariances: e^T P^-1 e over the
 // observable components, ground truth interpolated at each estimate's time.
 struct NeesStats {
   double mean = 0;      // mean NEES; equals the number of observable components when consistent
@@ -72,7 +72,7 @@ TrajectoryError trajectory_error(const std::vector<GroundTruthSample>& gt, const
 // One part of the estimator (front-end or smoother).
 struct PartReport {
   std::optional<ErrorStats> lin, ang;
-  std::optional<NeesStats> lin_nees, ang_nees;  // front-end only
+  std::optional<NeesStats> lin_nees, ang_nees;  // where the part's files have covariances
   double coverage = 0;  // fraction of gt samples covered by every vector this part has
 };
 

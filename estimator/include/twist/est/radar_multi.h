@@ -24,7 +24,6 @@
 namespace twist::est {
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
-using Mat6 = Eigen::Matrix<double, 6, 6>;
 
 // One radar's velocity (from estimate_radar_velocity) and where it sits on the body. The
 // measurements of all radars must refer to the same instant.

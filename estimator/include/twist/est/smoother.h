@@ -97,8 +97,8 @@ struct TwistEstimate {
   TimeNs t = 0;
   Vec3 v = Vec3::Constant(nan());
   Vec3 w = Vec3::Constant(nan());
-  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Constant(nan());
-  TwistSample sample() const { return {t, v, w}; }
+  Mat6 cov = Mat6::Constant(nan());
+  TwistSample sample() const { return {t, v, w, cov}; }
 };
 
 // Whether add() took a measurement, and why not.

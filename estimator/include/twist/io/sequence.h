@@ -90,7 +90,10 @@ std::vector<VectorEstimate> read_vector_estimates(const fs::path& file, VectorKi
 void write_vector_estimates(const fs::path& file, const std::vector<VectorEstimate>& est,
                             VectorKind kind = VectorKind::kLinear);
 
-// --- twist.csv: t_ns,vx,vy,vz,wx,wy,wz (NaN where unobservable) ------------------------------
+// --- twist.csv: t_ns,vx,vy,vz,wx,wy,wz,cvxvx,cvxvy,...,cwzwz ----------------------------------
+// v_B, w_B (NaN where unobservable) and the upper triangle of their 6x6 covariance, row by row
+// (21 columns; NaN where unknown). A file with the first 7 columns only (written before the
+// covariance) is read with a NaN covariance.
 std::vector<TwistSample> read_twist_csv(const fs::path& file);
 void write_twist_csv(const fs::path& file, const std::vector<TwistSample>& twist);
 
