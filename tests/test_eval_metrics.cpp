@@ -180,6 +180,51 @@ TEST(EvalMetrics, BackEndNeesFromTheTwistCovariance) {
   EXPECT_FALSE(r.back->ang_nees);
 }
 
+// Still phases (|w_gt| < 0.05 rad/s): t < 0.5 s and t > 1.5 s of a rate w_z = 4 sin(pi (t - 0.5))
+// in between. The estimate is NaN for t < 0.25 s, off by (0.01, 0, 0) in the first still phase
+// and by (0, 0.03, 0) in the last; samples every 5 ms from 0 to 2 s.
+TEST(EvalMetrics, StillPhasesAreCountedApart) {
+  auto w_of = [](double t) { return Vec3(0, 0, t > 0.5 && t < 1.5 ? 4 * std::sin(M_PI * (t - 0.5)) : 0.0); };
+  const auto gt = gt_line(401, 5000000, [](double) { return Vec3(1, 0, 0); }, w_of);
+  io::Estimate est;
+  est.twist.emplace();
+  std::size_t still = 0, nan_still = 0;
+  for (const auto& g : gt) {
+    const double t = ns_to_s(g.t);
+    Vec3 w = g.w_B + (t < 1.0 ? Vec3(0.01, 0, 0) : Vec3(0, 0.03, 0));
+    if (t < 0.25 - 1e-9) w = Vec3::Constant(nan());
+    est.twist->push_back({g.t, g.v_B, w});
+    if (g.w_B.norm() < 0.05) {
+      ++still;
+      nan_still += t < 0.25 - 1e-9;
+    }
+  }
+  const Report r = evaluate(gt, est);
+  ASSERT_TRUE(r.back && r.back->still);
+  const StillStats& s = *r.back->still;
+  EXPECT_EQ(s.samples, still);
+  EXPECT_NEAR(s.finite, 1.0 - static_cast<double>(nan_still) / still, 1e-12);
+  // Finite still samples: those in [0.25, 1) are off by 0.01, those after 1 s by 0.03.
+  std::size_t a = 0, b = 0;
+  for (const auto& g : gt) {
+    const double t = ns_to_s(g.t);
+    if (g.w_B.norm() >= 0.05 || t < 0.25 - 1e-9) continue;
+    (t < 1.0 ? a : b)++;
+  }
+  EXPECT_NEAR(s.ave, (0.01 * a + 0.03 * b) / (a + b), 1e-12);
+  EXPECT_NEAR(s.max, 0.03, 1e-12);
+  EXPECT_NE(to_json(r).find("\"still_finite\""), std::string::npos);
+  // A sequence that never rests has no still report; a wider still rate finds more samples.
+  const auto moving = gt_line(401, 5000000, [](double) { return Vec3(1, 0, 0); }, [](double) { return Vec3(0, 0, 1); });
+  io::Estimate em;
+  em.twist.emplace();
+  for (const auto& g : moving) em.twist->push_back({g.t, g.v_B, g.w_B});
+  EXPECT_FALSE(evaluate(moving, em).back->still);
+  EvalOptions wide;
+  wide.still_rate = 1.5;
+  EXPECT_EQ(evaluate(moving, em, wide).back->still->samples, moving.size());
+}
+
 TEST(EvalMetrics, UmeyamaRecoversRigidTransform) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-5, 5);

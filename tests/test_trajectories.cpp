@@ -9,8 +9,9 @@ using namespace twist;
 using namespace twist::gen;
 
 namespace {
-Trajectory make(const std::string& p, double dur, std::uint64_t seed, double peak = 0) {
+Trajectory make(const std::string& p, double dur, std::uint64_t seed, double peak = 0, double rest = 0) {
   TrajectoryOptions o;
+  o.rest_s = rest;
   o.profile = p;
   o.duration_s = dur;
   o.seed = seed;
@@ -67,6 +68,37 @@ TEST(Trajectories, PeakRateIsExact) {
   }
 }
 
+// A manoeuvre with rest phases is still (exactly) at both ends, eases in and out with
+// consistent derivatives, and keeps its peak rate.
+TEST(Trajectories, RestPhasesHoldStillAndKeepThePeak) {
+  const double D = 2.0, rest = 0.4;
+  for (const auto& p : {"flip", "spin", "lissajous", "random"}) {
+    for (double W : {2.0, 10.0, 40.0}) {
+      const auto tr = make(p, D, 3, W, rest);
+      for (double t = 0.0; t <= D + 1e-9; t += 0.01) {
+        if (t > rest && t < D - rest) continue;
+        const auto s = tr.reference(t);
+        EXPECT_EQ(s.v_W.norm(), 0.0) << p << " W=" << W << " t=" << t;
+        EXPECT_EQ(s.w_B.norm(), 0.0) << p << " W=" << W << " t=" << t;
+      }
+      EXPECT_LT((tr.reference(0.0).p_W - Vec3(1, 2, 3)).norm(), 1e-9) << p;
+      EXPECT_NEAR(motion_stats(tr.reference, D, 1e-3).ang_max, W, 2e-3 * W) << p << " W=" << W;
+      // Through the ease in and out (0.4 to 0.6 s, 1.4 to 1.6 s): the reference's derivatives.
+      for (double t : {0.43, 0.52, 0.58, 1.45, 1.53}) {
+        const double h = 1e-5;
+        const auto s = tr.reference(t), a = tr.reference(t - h), b = tr.reference(t + h);
+        EXPECT_LT(((b.p_W - a.p_W) / (2 * h) - s.v_W).norm(), 1e-6 * (1 + s.v_W.norm())) << p << " t=" << t;
+        EXPECT_LT(((b.v_W - a.v_W) / (2 * h) - s.a_W).norm(), 1e-4 * (1 + s.a_W.norm())) << p << " t=" << t;
+        const Eigen::AngleAxisd aa(Mat3(a.q_WB.toRotationMatrix().transpose() * b.q_WB.toRotationMatrix()));
+        EXPECT_LT((aa.axis() * aa.angle() / (2 * h) - s.w_B).norm(), 1e-5 * (1 + s.w_B.norm())) << p << " t=" << t;
+      }
+    }
+  }
+  // Rest 0 is the profile itself.
+  const auto a = make("random", D, 3, 10.0, 0.0).reference(1.1), b = make("random", D, 3, 10.0).reference(1.1);
+  EXPECT_EQ(a.q_WB.coeffs(), b.q_WB.coeffs());
+}
+
 TEST(Trajectories, SeedsAreDeterministicAndDistinct) {
   for (const auto& p : profile_names()) {
     const auto a = make(p, 2.0, 7).reference(1.3), b = make(p, 2.0, 7).reference(1.3);
@@ -81,4 +113,8 @@ TEST(Trajectories, BadOptionsAreRefused) {
   EXPECT_THROW(make("tumble", 1.0, 1), std::invalid_argument);
   EXPECT_THROW(make("flip", -1.0, 1), std::invalid_argument);
   EXPECT_THROW(make("dji", 1.0, 1, 5.0), std::invalid_argument);
+  EXPECT_THROW(make("flip", 1.0, 1, 5.0, 0.5), std::invalid_argument);   // no time left to move
+  EXPECT_THROW(make("flip", 2.0, 1, 5.0, -0.1), std::invalid_argument);
+  EXPECT_THROW(make("road", 2.0, 1, 0.0, 0.3), std::invalid_argument);   // twins have no rest
+
 }

@@ -139,8 +139,9 @@ class TwistPlot(unittest.TestCase):
         self.assertTrue(os.path.getsize(os.path.join(self.root, "stress.png")) > 1000)
         for p in ("flip", "spin", "random"):
             for m in ("TE front (general)", "TE front (paper)", "TE back (loose)"):
-                self.assertIn("room / %s / %s" % (p, m), texts)
-        self.assertIn("room / spin / radar only (no finite value)", texts)
+                self.assertIn("%s / %s" % (p, m), texts)
+        self.assertIn("spin / radar only (no finite value in room)", texts)
+        self.assertIn("scene: room", texts)
         self.assertIn("10% (a method breaks above)", texts)
         self.assertIn("peak angular rate [rad/s] (log)", texts)
         # x ticks: the swept rates; y ticks: evenly spaced by 1, 2, 2.5 or 5 x 10^k, each a multiple
@@ -156,6 +157,23 @@ class TwistPlot(unittest.TestCase):
             self.assertAlmostEqual(b - a, step, places=9)
         for v in y:
             self.assertAlmostEqual(v / step, round(v / step), places=9)
+
+    def test_stress_plot_has_a_panel_per_scene(self):
+        rows = []
+        for scene in ("room", "urban", "road"):
+            for p in ("flip", "lissajous"):
+                for w in (2, 10, 40):
+                    rel = 0.02 * w / 10 if scene != "urban" else 0.7
+                    rows.append((scene, p, "TE back (loose)", float(w), rel * 3.0, rel))
+        csv = os.path.join(self.root, "stress.csv")
+        write(csv, "scene,profile,method,rate_rad_s,ang_ave_rad_s,rel_error", rows)
+        r = run("stress", "--csv", csv, "--out", self.root)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        texts = svg_texts(os.path.join(self.root, "stress.svg"))
+        for scene in ("room", "urban", "road"):
+            self.assertIn("scene: %s" % scene, texts)
+        for p in ("flip", "lissajous"):
+            self.assertEqual(texts.count("%s / TE back (loose)" % p), 1, texts)  # one legend for all panels
 
     def test_missing_and_malformed_inputs_are_errors(self):
         seq, est, _, _ = make_inputs(self.root)

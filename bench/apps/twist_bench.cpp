@@ -8,7 +8,9 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -97,7 +99,8 @@ gen::GenOptions twin_options(const Twin& q, double duration) {
   g.noise = "realistic";
   return g;
 }
-// A stress sequence: room scene, profile p at peak rate w (stress and speed share OUT/seqs/p_w).
+// A stress sequence: room scene, profile p at peak rate w (speed's sequences, OUT/seqs/p_w; the
+// stress sweep sets the scene and the rest phases and names them OUT/seqs/scene_p_w).
 gen::GenOptions stress_options(const std::string& p, double w, double duration) {
   gen::GenOptions g;
   g.scene = "room";
@@ -210,79 +213,159 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
   return 0;
 }
 
-int stress(const fs::path& out, double duration, const std::vector<double>& rates, bool quiet) {
-  const std::vector<std::string> profiles = {"flip", "spin", "random"};
+// The sweep's options: every scene, every agile profile, each starting and ending at rest.
+struct StressOptions {
+  std::vector<std::string> scenes = {"room", "urban", "indoor", "road"};  // scenes swept
+  std::vector<std::string> profiles = {"flip", "spin", "random", "lissajous"};  // agile profiles
+  std::vector<double> rates = {1, 2, 5, 10, 20, 30, 40};  // peak |w_B|, rad/s
+  double duration_s = 2.0;  // per sequence
+  double rest_s = 0.3;      // still at both ends (then eased in over 0.2 s)
+};
+
+// The angular errors of one sequence: three methods, the still phases of the smoother.
+struct StressCell {
+  double ave[3] = {nan(), nan(), nan()};  // TE front (general), TE front (paper), TE back
+  double mean_w = nan();                  // mean |w_gt|
+  std::optional<eval::StillStats> still;  // of TE back
+  double back_coverage = nan();
+};
+
+int stress(const fs::path& out, const StressOptions& so, bool quiet) {
+  const char* methods[] = {"TE front (general)", "TE front (paper)", "TE back (loose)"};
+  std::map<std::string, StressCell> cells;  // key scene/profile/rate
+  auto key = [](const std::string& sc, const std::string& p, double w) { return sc + "/" + stress_name(p, w); };
+  for (const auto& scene : so.scenes) {
+    for (const auto& p : so.profiles) {
+      for (double w : so.rates) {
+        gen::GenOptions g = stress_options(p, w, so.duration_s);
+        g.scene = scene;
+        g.rest_s = so.rest_s;
+        const std::string name = scene + "_" + stress_name(p, w);
+        const fs::path seq = out / "seqs" / name;
+        ensure_sequence(g, seq, quiet);
+        const auto gt = io::read_groundtruth_csv(seq / "groundtruth.csv");
+        StressCell c;
+        c.mean_w = 0;
+        for (const auto& x : gt) c.mean_w += x.w_B.norm();
+        c.mean_w /= std::max<std::size_t>(gt.size(), 1);
+        est::EstimatorOptions base;
+        base.progress = false;
+        const auto r = run(seq, out / "est" / name / "default", base, gt);
+        est::EstimatorOptions paper = base;
+        paper.events.route = est::EventFrontEndOptions::Route::kEpipolar;
+        paper.events.patch_size_px = 10;  // one full flow per patch: the paper's small patches
+        paper.run_smoother = false;
+        const auto rp = run(seq, out / "est" / name / "paper", paper, gt);
+        c.ave[0] = r.front && r.front->ang ? r.front->ang->ave : nan();
+        c.ave[1] = rp.front && rp.front->ang ? rp.front->ang->ave : nan();
+        c.ave[2] = r.back && r.back->ang ? r.back->ang->ave : nan();
+        if (r.back) {
+          c.still = r.back->still;
+          c.back_coverage = r.back->ang ? r.back->ang->coverage : 0.0;
+        }
+        cells[key(scene, p, w)] = c;
+        if (!quiet) std::cout << "  " << name << " done\n";
+      }
+    }
+  }
+
+  auto rel_cell = [](double ave, double mean_w) {
+    const double rel = ave / mean_w;
+    return cell(ave) + " (" + (std::isfinite(rel) ? cell(100 * rel) + "%" : std::string("n/a")) + ")";
+  };
   std::ostringstream md, json;
   md << "# twist stress sweep: angular AVE (rad/s) and relative error by peak rate\n\n"
-     << "Room scene, " << duration << " s per sequence, realistic noise. Relative error = angular AVE / mean |w_gt|."
-     << " Machine: " << machine_name() << ".\n\n| profile | method |";
-  for (double w : rates) md << " " << w << " |";
-  md << " breaks at |\n|---|---|";
-  for (std::size_t i = 0; i <= rates.size(); ++i) md << "---|";
-  md << "\n";
-  json << "{";
-  // One row per sequence and method: what twist-plot draws (stress.svg / .png).
+     << so.duration_s << " s per sequence, still for " << so.rest_s << " s at both ends, realistic noise. "
+     << "Relative error = angular AVE / mean |w_gt| (an estimate that is NaN is not counted: see coverage). "
+     << "Still = ground truth |w_B| < 0.05 rad/s. Machine: " << machine_name() << ".\n";
   std::string csv = "scene,profile,method,rate_rad_s,ang_ave_rad_s,rel_error\n";
+  json << "{";
   int ci = 0;
-  for (const auto& p : profiles) {
-    const char* methods[] = {"TE front (general)", "TE front (paper)", "TE back (loose)"};
-    std::vector<std::vector<double>> ave(3), rel(3);
-    for (double w : rates) {
-      const gen::GenOptions g = stress_options(p, w, duration);
-      const std::string name = stress_name(p, w);
-      const fs::path seq = out / "seqs" / name;
-      ensure_sequence(g, seq, quiet);
-      const auto gt = io::read_groundtruth_csv(seq / "groundtruth.csv");
-      double mean_w = 0;
-      for (const auto& s : gt) mean_w += s.w_B.norm();
-      mean_w /= std::max<std::size_t>(gt.size(), 1);
-      est::EstimatorOptions base;
-      base.progress = false;
-      const auto r = run(seq, out / "est" / name / "default", base, gt);
-      est::EstimatorOptions paper = base;
-      paper.events.route = est::EventFrontEndOptions::Route::kEpipolar;
-      paper.events.patch_size_px = 10;  // one full flow per patch: the paper's small patches
-      paper.run_smoother = false;
-      const auto rp = run(seq, out / "est" / name / "paper", paper, gt);
-      const double a[3] = {r.front && r.front->ang ? r.front->ang->ave : nan(),
-                           rp.front && rp.front->ang ? rp.front->ang->ave : nan(),
-                           r.back && r.back->ang ? r.back->ang->ave : nan()};
+  for (const auto& scene : so.scenes) {
+    md << "\n## " << scene << "\n\n| profile | method |";
+    for (double w : so.rates) md << " " << w << " |";
+    md << " breaks at |\n|---|---|";
+    for (std::size_t i = 0; i <= so.rates.size(); ++i) md << "---|";
+    md << "\n";
+    for (const auto& p : so.profiles) {
       for (int m = 0; m < 3; ++m) {
-        ave[m].push_back(a[m]);
-        rel[m].push_back(a[m] / mean_w);
-      }
-      if (!quiet) std::cout << "  " << name << " done\n";
-    }
-    for (int m = 0; m < 3; ++m) {
-      md << "| " << p << " | " << methods[m] << " |";
-      std::string breaks = "> " + cell(rates.back());
-      for (std::size_t k = 0; k < rates.size(); ++k) {
-        md << " " << cell(ave[m][k]) << " (" << (std::isfinite(rel[m][k]) ? cell(100 * rel[m][k]) + "%" : "n/a") << ") |";
-        if ((!std::isfinite(rel[m][k]) || rel[m][k] > 0.10) && breaks[0] == '>') {
-          std::ostringstream b;
-          b << rates[k];
-          breaks = b.str();
+        md << "| " << p << " | " << methods[m] << " |";
+        std::string breaks = "> " + cell(so.rates.back());
+        json << (ci++ ? ", " : "") << "\"" << scene << " / " << p << " / " << methods[m] << "\": {\"rates\": [";
+        std::string aves;
+        for (std::size_t k = 0; k < so.rates.size(); ++k) {
+          const StressCell& c = cells[key(scene, p, so.rates[k])];
+          const double rel = c.ave[m] / c.mean_w;
+          md << " " << rel_cell(c.ave[m], c.mean_w) << " |";
+          if ((!std::isfinite(rel) || rel > 0.10) && breaks[0] == '>') {
+            std::ostringstream b;
+            b << so.rates[k];
+            breaks = b.str();
+          }
+          json << (k ? ", " : "") << so.rates[k];
+          aves += std::string(k ? ", " : "") + (std::isfinite(c.ave[m]) ? cell(c.ave[m]) : "null");
+          csv += scene + "," + p + "," + methods[m] + ",";
+          io::append_double(csv, so.rates[k]);
+          csv += ',';
+          io::append_double(csv, c.ave[m]);
+          csv += ',';
+          io::append_double(csv, rel);
+          csv += '\n';
         }
+        md << " " << breaks << " |\n";
+        json << "], \"ang_ave\": [" << aves << "], \"breaks_at\": \"" << breaks << "\"}";
       }
-      md << " " << breaks << " |\n";
-      json << (ci ? ", " : "") << "\"" << p << " / " << methods[m] << "\": {\"rates\": [";
-      for (std::size_t k = 0; k < rates.size(); ++k) json << (k ? ", " : "") << rates[k];
-      json << "], \"ang_ave\": [";
-      for (std::size_t k = 0; k < rates.size(); ++k) json << (k ? ", " : "") << (std::isfinite(ave[m][k]) ? cell(ave[m][k]) : "null");
-      json << "], \"breaks_at\": \"" << breaks << "\"}";
-      for (std::size_t k = 0; k < rates.size(); ++k) {
-        csv += "room," + p + "," + methods[m] + ",";
-        io::append_double(csv, rates[k]);
-        csv += ',';
-        io::append_double(csv, ave[m][k]);
-        csv += ',';
-        io::append_double(csv, rel[m][k]);
-        csv += '\n';
+    }
+    // The smoother in the still phases and its coverage: what the AVE above does not show.
+    md << "\nTE back (loose), still phases: finite share / AVE (rad/s); whole-sequence angular coverage.\n\n"
+       << "| profile |";
+    for (double w : so.rates) md << " " << w << " |";
+    md << "\n|---|";
+    for (std::size_t i = 0; i < so.rates.size(); ++i) md << "---|";
+    md << "\n";
+    for (const auto& p : so.profiles) {
+      md << "| " << p << " |";
+      for (double w : so.rates) {
+        const StressCell& c = cells[key(scene, p, w)];
+        if (c.still)
+          md << " " << cell(100 * c.still->finite) << "% / " << cell(c.still->ave) << "; cov " << cell(100 * c.back_coverage) << "% |";
+        else
+          md << " n/a; cov " << cell(100 * c.back_coverage) << "% |";
       }
-      ++ci;
+      md << "\n";
     }
   }
   json << "}\n";
+
+  // The worst case per rate over every scene and profile: the number to move.
+  md << "\n## Worst case per rate (over every scene and profile)\n\n"
+     << "| rate (rad/s) | TE front (general) | TE back (loose) | TE back still: lowest finite share | TE back still: highest AVE | "
+        "TE back: lowest coverage |\n|---|---|---|---|---|---|\n";
+  for (double w : so.rates) {
+    double worst[3] = {-1, -1, -1};
+    std::string where[3];
+    double min_finite = 2, max_still = -1, min_cov = 2;
+    std::string wf, ws, wc;
+    for (const auto& scene : so.scenes) {
+      for (const auto& p : so.profiles) {
+        const StressCell& c = cells[key(scene, p, w)];
+        const std::string at = scene + " " + p;
+        for (int m : {0, 2}) {
+          double rel = c.ave[m] / c.mean_w;
+          if (!std::isfinite(rel)) rel = std::numeric_limits<double>::infinity();  // nothing estimated: worst
+          if (rel > worst[m]) worst[m] = rel, where[m] = at;
+        }
+        if (c.still && c.still->finite < min_finite) min_finite = c.still->finite, wf = at;
+        if (c.still && std::isfinite(c.still->ave) && c.still->ave > max_still) max_still = c.still->ave, ws = at;
+        if (std::isfinite(c.back_coverage) && c.back_coverage < min_cov) min_cov = c.back_coverage, wc = at;
+      }
+    }
+    auto pct = [](double r) { return std::isfinite(r) ? cell(100 * r) + "%" : std::string("n/a"); };
+    md << "| " << w << " | " << pct(worst[0]) << " (" << where[0] << ") | " << pct(worst[2]) << " (" << where[2] << ") | "
+       << (wf.empty() ? "n/a" : pct(min_finite) + " (" + wf + ")") << " | "
+       << (ws.empty() ? "n/a" : cell(max_still) + " rad/s (" + ws + ")") << " | "
+       << (wc.empty() ? "n/a" : pct(min_cov) + " (" + wc + ")") << " |\n";
+  }
   md << "\nA method breaks at the first rate where its relative error exceeds 10%. Plot: `stress.svg` / `stress.png` "
         "(from `stress.csv`).\n";
   fs::create_directories(out);
@@ -472,18 +555,21 @@ int main(int argc, char** argv) {
   CLI::App app{"twist-bench: accuracy tables, the angular-rate stress sweep, speed and the flow check"};
   app.require_subcommand(1);
   std::string out = "out/bench";
-  double duration = 10.0, stress_duration = 1.0;
+  double duration = 10.0;
   int repeats = 3;
   bool quiet = false, no_tight = false;
-  std::vector<double> rates = {1, 2, 5, 10, 20, 30, 40};
+  StressOptions so;
   auto* acc = app.add_subcommand("accuracy", "nine synthetic twins (dji1-3, hand1-3, road1-3), six methods");
   acc->add_option("--out", out, "output folder (sequences are generated once and reused)")->capture_default_str();
   acc->add_option("--duration", duration, "seconds per sequence")->capture_default_str();
   acc->add_flag("--no-tight", no_tight, "skip the tightly coupled back-end (the slowest method)");
-  auto* st = app.add_subcommand("stress", "flip, spin, random at rising peak rates");
+  auto* st = app.add_subcommand("stress", "every scene and agile profile at rising peak rates, still at both ends");
   st->add_option("--out", out, "output folder")->capture_default_str();
-  st->add_option("--duration", stress_duration, "seconds per sequence")->capture_default_str();
-  st->add_option("--rates", rates, "peak rates (rad/s)")->capture_default_str();
+  st->add_option("--duration", so.duration_s, "seconds per sequence")->capture_default_str();
+  st->add_option("--rest", so.rest_s, "seconds still at both ends of each sequence")->capture_default_str();
+  st->add_option("--rates", so.rates, "peak rates (rad/s)")->capture_default_str();
+  st->add_option("--scenes", so.scenes, "scenes swept")->capture_default_str();
+  st->add_option("--profiles", so.profiles, "agile profiles swept")->capture_default_str();
   auto* sp = app.add_subcommand("speed", "time of every part");
   sp->add_option("--out", out, "output folder")->capture_default_str();
   sp->add_option("--repeats", repeats, "repeats (median)")->capture_default_str();
@@ -503,7 +589,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (*acc) return accuracy(out, duration, !no_tight, quiet);
-    if (*st) return stress(out, stress_duration, rates, quiet);
+    if (*st) return stress(out, so, quiet);
     if (*sp) return speed(out, repeats, !no_sequences, speed_duration, speed_rate, quiet);
     if (*fc) return flowcheck(fc_seq, fc_scenes, fc_seconds, fc_json);
   } catch (const std::exception& e) {

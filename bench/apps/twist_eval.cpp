@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
                  "write plots (SVG and PNG, matplotlib through twist-plot) into this folder: velocity vs ground truth, "
                  "error over time, NEES");
   app.add_option("--window", opt.trajectory_window_s, "trajectory alignment window [s]")->capture_default_str();
+  app.add_option("--still-rate", opt.still_rate, "|w_gt| below this (rad/s) is a still phase, reported apart")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     const auto paths = twist::io::find_sequence(seq);

@@ -83,6 +83,26 @@ ErrorStats compare(const Series& est, const Series& gt, const EvalOptions& opt) 
   return s;
 }
 
+StillStats still(const Series& est, const Series& gt, const EvalOptions& opt) {
+  StillStats s;
+  const auto e = interpolate(est, gt.t, opt);
+  double sum = 0;
+  std::size_t finite = 0;
+  for (std::size_t i = 0; i < gt.t.size(); ++i) {
+    if (!(gt.v[i].norm() < opt.still_rate)) continue;
+    ++s.samples;
+    if (!e[i] || !e[i]->allFinite()) continue;
+    const double d = (*e[i] - gt.v[i]).norm();
+    sum += d;
+    s.max = std::max(s.max, d);
+    ++finite;
+  }
+  s.finite = s.samples ? static_cast<double>(finite) / s.samples : nan();
+  s.ave = finite ? sum / finite : nan();
+  if (!finite) s.max = nan();
+  return s;
+}
+
 NeesStats nees(const std::vector<VectorEstimate>& est, const Series& gt, const EvalOptions& opt) {
   NeesStats s;
   std::vector<TimeNs> at;
@@ -204,6 +224,7 @@ Report evaluate(const std::vector<GroundTruthSample>& gt, const io::Estimate& es
       parts.push_back(series_of(*est.front_angular));
       p.ang = compare(parts.back(), ga, opt);
       p.ang_nees = nees(*est.front_angular, ga, opt);
+      if (const StillStats st = still(parts.back(), ga, opt); st.samples) p.still = st;
     }
     std::vector<const Series*> ptrs;
     for (const auto& s : parts) ptrs.push_back(&s);
@@ -235,6 +256,7 @@ Report evaluate(const std::vector<GroundTruthSample>& gt, const io::Estimate& es
     if (has_values(w)) {
       p.ang = compare(w, ga, opt);
       ptrs.push_back(&w);
+      if (const StillStats st = still(w, ga, opt); st.samples) p.still = st;
       if (const auto b = block(3)) p.ang_nees = nees(*b, ga, opt);
     }
     p.coverage = joint_coverage(ptrs);
@@ -293,6 +315,12 @@ void json_part(std::ostringstream& o, const PartReport& p) {
     key("ang_nees", p.ang_nees->mean);
     key("ang_nees_dof", p.ang_nees->dof);
   }
+  if (p.still) {
+    key("still_samples", static_cast<double>(p.still->samples));
+    key("still_finite", p.still->finite);
+    key("still_ang_ave", p.still->ave);
+    key("still_ang_max", p.still->max);
+  }
   o << "}";
 }
 
@@ -340,6 +368,14 @@ void print_report(std::ostream& os, const Report& r) {
     n("back lin", r.back->lin_nees);
     n("back ang", r.back->ang_nees);
   }
+  auto st = [&](const char* name, const std::optional<PartReport>& p) {
+    if (!p || !p->still) return;
+    const StillStats& s = *p->still;
+    os << "  still (" << s.samples << " samples with |w_gt| < still rate), " << name << " ang: " << num(100 * s.finite, 1)
+       << "% finite, AVE " << num(s.ave) << " rad/s, max " << num(s.max) << " rad/s\n";
+  };
+  st("front", r.front);
+  st("back", r.back);
   if (r.trajectory && r.trajectory->windows) {
     os << "  trajectory: " << r.trajectory->windows << " windows of " << num(r.trajectory->window_s, 1)
        << " s, aligned position RMSE mean " << num(r.trajectory->mean_rmse) << " m, max "

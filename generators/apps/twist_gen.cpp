@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   app.add_option("--duration", duration_s, "seconds")->capture_default_str();
   app.add_option("--seed", o.seed, "seed of trajectory and noise")->capture_default_str();
   app.add_option("--peak-rate", o.peak_rate_rad_s, "peak angular speed (rad/s) of flip, spin, lissajous, random");
+  app.add_option("--rest", o.rest_s, "seconds still at both ends (flip, spin, lissajous, random)");
   app.add_option("--noise", o.noise, "none | realistic")->capture_default_str();
   app.add_option("--config", config, "YAML options (keys as GenOptions; sections sampling, event_converter, radar_sim, imu_model)");
   app.add_option("--out", out, "sequence folder to write (with --manifest: overrides the manifest's out)");
@@ -77,7 +78,7 @@ int main(int argc, char** argv) {
       // Command-line values win over the file: read the file first, then re-apply what was given.
       twist::gen::GenOptions given = o;
       o = twist::gen::GenOptions::from_yaml_file(config, o);
-      for (const char* k : {"--scene", "--scene-dir", "--profile", "--duration", "--seed", "--peak-rate", "--noise"}) {
+      for (const char* k : {"--scene", "--scene-dir", "--profile", "--duration", "--seed", "--peak-rate", "--rest", "--noise"}) {
         if (!app.count(k)) continue;
         const std::string key(k);
         if (key == "--scene") o.scene = given.scene;
@@ -86,6 +87,7 @@ int main(int argc, char** argv) {
         if (key == "--duration") o.duration_ns = given.duration_ns;
         if (key == "--seed") o.seed = given.seed;
         if (key == "--peak-rate") o.peak_rate_rad_s = given.peak_rate_rad_s;
+        if (key == "--rest") o.rest_s = given.rest_s;
         if (key == "--noise") o.noise = given.noise;
       }
     }

@@ -169,6 +169,7 @@ Trajectory flight(const GenOptions& o, const std::string& scene_dir, sim::WorldO
   to.duration_s = o.duration_ns / 1e9;
   to.seed = o.seed;
   to.peak_rate_rad_s = o.peak_rate_rad_s;
+  to.rest_s = o.rest_s;
   to.start = scene_start(scene_dir, o.scene, o.profile);
   Trajectory traj = make_trajectory(to);
   wo->initial_T_W_B = to.start;
@@ -236,6 +237,7 @@ const io::Fields<GenOptions>& GenOptions::fields() {
       .renamed("duration", "use duration_ns (nanoseconds, or e.g. 2s)")
       .value("seed", &S::seed, "", "one seed drives trajectory, events, radar and IMU")
       .value("peak_rate", &S::peak_rate_rad_s, "rad/s", "agile profiles: peak |w_B| (0: profile default)", io::ge(0))
+      .value("rest", &S::rest_s, "s", "agile profiles: still at both ends (0: none)", io::ge(0))
       .value("noise", &S::noise, "", "presets of events, radar and IMU: none or realistic")
       .rule("noise", [](const S& o) { return o.noise == "none" || o.noise == "realistic"; }, "must be none or realistic")
       .value("events", &S::events, "", "render and write events.h5")

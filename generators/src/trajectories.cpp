@@ -94,6 +94,55 @@ Curve place(const Curve& local, const Pose& start) {
           [=](double t) { return Mat3(R0 * local.R(t)); }};
 }
 
+// Rest at both ends: the body holds its start pose for `rest`, eases into the profile over Tr,
+// eases out over Tr and holds its last pose until D. The profile runs on a warped clock
+//   tau(t) = int_0^t s,   s = 0 (rest), S((t - rest) / Tr) (ease in), 1, S((t_e - t) / Tr) (ease
+// out), 0 (rest after t_e = D - rest), with S the quintic smoothstep, so tau is C3 and the motion
+// stays C2. Rates are the profile's times s <= 1: the plateau keeps the profile's peak.
+//   p(t) = p(tau), v = p'(tau) s, a = p''(tau) s^2 + p'(tau) s'.
+constexpr double kRestRamp = 0.2;  // s, ease in and out of a rest (at most a quarter of the motion)
+
+struct RestWarp {
+  double rest = 0, Tr = 0, D = 0;
+  bool on() const { return rest > 0; }
+  double active() const { return D - 2 * rest - Tr; }  // profile time tau(D)
+  static double S(double u) { return u * u * u * (u * (6 * u - 15) + 10); }
+  static double dS(double u) { return 30 * u * u * (u - 1) * (u - 1); }
+  static double iS(double u) { return u * u * u * u * (u * u - 3 * u + 2.5); }  // int_0^u S
+  double tau(double t) const {
+    const double te = D - rest;
+    if (t <= rest) return 0.0;
+    if (t < rest + Tr) return Tr * iS((t - rest) / Tr);
+    if (t <= te - Tr) return 0.5 * Tr + (t - rest - Tr);
+    if (t < te) return active() - Tr * iS((te - t) / Tr);
+    return active();
+  }
+  double speed(double t) const {  // s = dtau/dt
+    const double te = D - rest;
+    if (t <= rest || t >= te) return 0.0;
+    if (t < rest + Tr) return S((t - rest) / Tr);
+    if (t > te - Tr) return S((te - t) / Tr);
+    return 1.0;
+  }
+  double accel(double t) const {  // s'
+    const double te = D - rest;
+    if (t <= rest || t >= te) return 0.0;
+    if (t < rest + Tr) return dS((t - rest) / Tr) / Tr;
+    if (t > te - Tr) return -dS((te - t) / Tr) / Tr;
+    return 0.0;
+  }
+  Curve apply(const Curve& c) const {
+    const RestWarp w = *this;
+    return {[=](double t, int k) {
+              const double u = w.tau(t), s = w.speed(t);
+              if (k == 0) return c.p(u, 0);
+              if (k == 1) return Vec3(c.p(u, 1) * s);
+              return Vec3(c.p(u, 2) * s * s + c.p(u, 1) * w.accel(t));
+            },
+            [=](double t) { return c.R(w.tau(t)); }};
+  }
+};
+
 // --- paper twins ------------------------------------------------------------------------------
 // Each draws its shape from the seed, then fits two scales so that the mean and the max of
 // the linear speed hit the middle of the paper's ranges, and one scale so that the mean
@@ -241,7 +290,8 @@ double flip_angle(double u, double W, double T) {
 
 Curve make_flip(const TrajectoryOptions& o, double W) {
   const bool full = 16 * M_PI / (3 * W) <= kMaxFlip;
-  const double T = full ? 16 * M_PI / (3 * W) : kMaxFlip, rest = 0.3, period = T + rest;
+  // With rest phases of its own (o.rest_s) the flip needs no lead-in still time.
+  const double T = full ? 16 * M_PI / (3 * W) : kMaxFlip, rest = o.rest_s > 0 ? 0.0 : 0.3, period = T + rest;
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> u(0, 2 * M_PI);
   const double ph1 = u(rng), ph2 = u(rng);
@@ -295,18 +345,32 @@ Curve make_spin(const TrajectoryOptions& o, double W) {
 }
 
 // Scales the time of an attitude curve: rates scale linearly with the frequency factor, so a few
-// secant steps on it put the peak |w_B| on W.
-Curve fit_peak(const std::function<Curve(double)>& make, double duration, double W) {
-  double f = 1.0;
-  for (int it = 0; it < 12; ++it) {
-    const double peak = stats_of(make(f), duration, 1e-3).ang_max;
-    if (std::abs(peak - W) < 1e-4 * W) break;
-    f *= W / peak;
+// secant steps on it put the peak |w_B| on W. With rest phases the peak is fitted on the
+// warped curve, so that a peak the ease-in would cut is found elsewhere.
+// The peak is not quite proportional to f when the motion lasts less than a period (a rest
+// shortens it): the secant steps then bisect between the last f below and above W, where the
+// continuous peak(f) - W changes sign.
+Curve fit_peak(const std::function<Curve(double)>& make, double duration, double W, const RestWarp& warp) {
+  auto curve = [&](double f) { return warp.on() ? warp.apply(make(f)) : make(f); };
+  auto err = [&](double f) { return stats_of(curve(f), duration, 1e-3).ang_max - W; };
+  const double tol = 1e-4 * W;
+  double f = 1.0, e = err(f);
+  double lo = nan(), hi = nan();  // last f with peak below / above W
+  for (int it = 0; it < 12 && std::abs(e) >= tol; ++it) {
+    (e < 0 ? lo : hi) = f;
+    f *= W / (e + W);
+    e = err(f);
   }
-  return make(f);
+  if (std::abs(e) >= tol) (e < 0 ? lo : hi) = f;
+  for (int it = 0; it < 60 && std::abs(e) >= tol && std::isfinite(lo) && std::isfinite(hi); ++it) {
+    f = 0.5 * (lo + hi);
+    e = err(f);
+    (e < 0 ? lo : hi) = f;
+  }
+  return curve(f);
 }
 
-Curve make_lissajous(const TrajectoryOptions& o, double W) {
+Curve make_lissajous(const TrajectoryOptions& o, double W, const RestWarp& warp) {
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> up(0, 2 * M_PI);
   const double p1 = up(rng), p2 = up(rng), p3 = up(rng);
@@ -325,10 +389,10 @@ Curve make_lissajous(const TrajectoryOptions& o, double W) {
                 }};
     return place(local, o.start);
   };
-  return fit_peak(make, o.duration_s, W);
+  return fit_peak(make, o.duration_s, W, warp);
 }
 
-Curve make_random(const TrajectoryOptions& o, double W) {
+Curve make_random(const TrajectoryOptions& o, double W, const RestWarp& warp) {
   std::mt19937_64 rng(o.seed ^ 0x5DEECE66DULL);
   SinSum phi[3];
   for (auto& p : phi) p = random_sines(rng, 4, 0.1, 0.5, 1.2);
@@ -341,7 +405,7 @@ Curve make_random(const TrajectoryOptions& o, double W) {
                 }};
     return place(local, o.start);
   };
-  return fit_peak(make, o.duration_s, W);
+  return fit_peak(make, o.duration_s, W, warp);
 }
 
 }  // namespace
@@ -378,6 +442,12 @@ Trajectory make_trajectory(const TrajectoryOptions& o) {
   }
   if (!(o.duration_s > 0) || !std::isfinite(o.duration_s)) throw std::invalid_argument("duration must be positive");
   if (!(o.peak_rate_rad_s >= 0) || !std::isfinite(o.peak_rate_rad_s)) throw std::invalid_argument("peak rate must be >= 0");
+  if (!(o.rest_s >= 0) || !(2 * o.rest_s < o.duration_s)) {
+    throw std::invalid_argument("rest must be >= 0 and leave time to move (2 rest < duration)");
+  }
+  if (o.rest_s > 0 && !is_agile(o.profile)) {
+    throw std::invalid_argument("--rest applies to flip, spin, lissajous and random, not '" + o.profile + "'");
+  }
   if (o.peak_rate_rad_s > 0 && !is_agile(o.profile)) {
     throw std::invalid_argument("--peak-rate applies to flip, spin, lissajous and random, not '" + o.profile + "'");
   }
@@ -387,10 +457,17 @@ Trajectory make_trajectory(const TrajectoryOptions& o) {
   if (is_agile(o.profile)) {
     const double W = o.peak_rate_rad_s > 0 ? o.peak_rate_rad_s : default_peak_rate(o.profile);
     tr.options.peak_rate_rad_s = W;
-    if (o.profile == "flip") c = make_flip(o, W);
-    if (o.profile == "spin") c = make_spin(o, W);
-    if (o.profile == "lissajous") c = make_lissajous(o, W);
-    if (o.profile == "random") c = make_random(o, W);
+    RestWarp warp;
+    TrajectoryOptions active = o;  // flip and spin are built on the profile's own clock
+    if (o.rest_s > 0) {
+      warp = {o.rest_s, std::min(kRestRamp, (o.duration_s - 2 * o.rest_s) / 4), o.duration_s};
+      active.duration_s = warp.active();
+    }
+    if (o.profile == "flip") c = make_flip(active, W);
+    if (o.profile == "spin") c = make_spin(active, W);
+    if (o.profile == "lissajous") c = make_lissajous(o, W, warp);
+    if (o.profile == "random") c = make_random(o, W, warp);
+    if (warp.on() && (o.profile == "flip" || o.profile == "spin")) c = warp.apply(c);
     tr.stats = stats_of(c, o.duration_s);
     tr.peak_rate = tr.stats.ang_max;
   } else {

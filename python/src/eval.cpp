@@ -40,6 +40,12 @@ pyb::dict part_dict(const eval::PartReport& p) {
   };
   nees("lin", p.lin_nees);
   nees("ang", p.ang_nees);
+  if (p.still) {
+    d["still_samples"] = p.still->samples;
+    d["still_finite"] = p.still->finite;
+    d["still_ang_ave"] = p.still->ave;
+    d["still_ang_max"] = p.still->max;
+  }
   return d;
 }
 

@@ -283,8 +283,8 @@ def plot_eval(seq, est_dir, out):
 
 
 def plot_stress(csv, out):
-    """Relative angular error vs peak rate: one line per profile and method (every one in the
-    legend), log x when the sweep spans a decade or more."""
+    """Relative angular error vs peak rate: one panel per scene, one line per profile and method
+    (every one in the legend), log x when the sweep spans a decade or more."""
     if not os.path.isfile(csv):
         raise InputError("%s: file does not exist" % csv)
     with open(csv) as f:
@@ -308,35 +308,54 @@ def plot_stress(csv, out):
     series = {}
     for scene, profile, method, rate, _, rel in rows:
         series.setdefault((scene, profile, method), []).append((rate, 100 * rel))
+    scenes = list(dict.fromkeys(r[0] for r in rows))  # in the sweep's order
     profiles = sorted({k[1] for k in series})
     methods = sorted({k[2] for k in series})
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     styles = ["-", "--", ":", "-."]
     markers = ["o", "s", "^", "D", "v"]
-    fig, ax = plt.subplots(figsize=(9, 5))
     rates = sorted({r[3] for r in rows})
-    for (scene, profile, method), pts in sorted(series.items()):
-        pts.sort()
-        pi, mi = profiles.index(profile), methods.index(method)
-        label = "%s / %s / %s" % (scene, profile, method)
-        if not any(np.isfinite(p[1]) for p in pts):
-            label += " (no finite value)"  # no estimate, or a sequence without rotation: still named
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], color=colours[pi % len(colours)], ls=styles[mi % len(styles)],
-                marker=markers[mi % len(markers)], ms=4, label=label)
-    ax.axhline(10, color="grey", lw=0.8, ls="--", label="10% (a method breaks above)")
-    if rates[0] > 0 and rates[-1] / rates[0] >= 10:
-        ax.set_xscale("log")
-        ax.xaxis.set_major_locator(FixedLocator(rates))  # the swept rates, as round as they are
-        ax.xaxis.set_major_formatter(ScalarFormatter())
-        ax.xaxis.set_minor_locator(NullLocator())
-    else:
-        nice_axis(ax, x=True)
-    ax.yaxis.set_major_locator(MaxNLocator(nbins=8, steps=[1, 2, 2.5, 5, 10]))
-    ax.set_ylim(bottom=0)
-    ax.set_xlabel("peak angular rate [rad/s]" + (" (log)" if ax.get_xscale() == "log" else ""))
-    ax.set_ylabel("relative angular error [%] (AVE / mean |w_gt|)")
-    ax.set_title("stress sweep: relative angular error vs peak rate")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), title="scene / profile / estimator")
+    # One panel per scene; colour = profile, line style and marker = estimator, the same in every
+    # panel, so one legend names every series of every panel.
+    cols = min(len(scenes), 2)
+    nrows = (len(scenes) + cols - 1) // cols
+    fig, axes = plt.subplots(nrows, cols, figsize=(6.5 * cols + 3, 4.2 * nrows), squeeze=False, sharey=True)
+    handles = {}
+    for i, scene in enumerate(scenes):
+        ax = axes[i // cols][i % cols]
+        for (sc, profile, method), pts in sorted(series.items()):
+            if sc != scene:
+                continue
+            pts.sort()
+            pi, mi = profiles.index(profile), methods.index(method)
+            ys = [p[1] for p in pts]
+            h, = ax.plot([p[0] for p in pts], ys, color=colours[pi % len(colours)], ls=styles[mi % len(styles)],
+                         marker=markers[mi % len(markers)], ms=4)
+            label = "%s / %s" % (profile, method)
+            if not any(np.isfinite(y) for y in ys):
+                label += " (no finite value in %s)" % scene  # no estimate, or no rotation: still named
+            handles.setdefault(label, h)
+        line = ax.axhline(10, color="grey", lw=0.8, ls="--")
+        handles.setdefault("10% (a method breaks above)", line)
+        if rates[0] > 0 and rates[-1] / rates[0] >= 10:
+            ax.set_xscale("log")
+            ax.xaxis.set_major_locator(FixedLocator(rates))  # the swept rates, as round as they are
+            ax.xaxis.set_major_formatter(ScalarFormatter())
+            ax.xaxis.set_minor_locator(NullLocator())
+        else:
+            nice_axis(ax, x=True)
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=8, steps=[1, 2, 2.5, 5, 10]))
+        ax.set_ylim(bottom=0)
+        ax.set_title("scene: %s" % scene)
+        ax.set_xlabel("peak angular rate [rad/s]" + (" (log)" if ax.get_xscale() == "log" else ""))
+        if i % cols == 0:
+            ax.set_ylabel("relative angular error [%]\n(AVE / mean |w_gt|)")
+    for j in range(len(scenes), nrows * cols):
+        axes[j // cols][j % cols].set_visible(False)
+    fig.suptitle("stress sweep: relative angular error vs peak rate")
+    fig.legend(list(handles.values()), list(handles.keys()), loc="upper left", bbox_to_anchor=(0.995, 0.93),
+               title="profile / estimator")
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     os.makedirs(out, exist_ok=True)
     written = []
     save(fig, out, "stress", written)

@@ -23,6 +23,7 @@ struct Series {
 struct EvalOptions {
   double max_gap_factor = 3.0;  // no interpolation across a gap longer than this x the median spacing
   double trajectory_window_s = 5.0;  // window of the aligned trajectory error
+  double still_rate = 0.05;     // rad/s: ground truth with |w_B| below this is a still phase
 };
 
 // The estimate at each time in `at`, linearly interpolated; nullopt where not covered (outside
@@ -40,6 +41,17 @@ struct ErrorStats {
 };
 // Errors of `est` at the times of `gt`; components NaN in the estimate are left out of |e|.
 ErrorStats compare(const Series& est, const Series& gt, const EvalOptions& opt = {});
+
+// The angular estimate where the body is still (|w_gt| < still_rate): is it there, and right?
+// A still camera sees no motion; an estimator that writes NaN there is honest, one that
+// extrapolates its spline through it is not, and the whole-sequence AVE hides both.
+struct StillStats {
+  std::size_t samples = 0;  // still ground-truth samples
+  double finite = 0;        // fraction of them with a finite estimate (all 3 components)
+  double ave = 0;           // mean |w_est - w_gt| over those (NaN when none)
+  double max = 0;           // largest |w_est - w_gt| over those
+};
+StillStats still(const Series& est, const Series& gt_angular, const EvalOptions& opt = {});
 
 // Normalised estimation error squared of an estimate's covariances: e^T P^-1 e over the
 // observable components, ground truth interpolated at each estimate's time.
@@ -73,6 +85,7 @@ TrajectoryError trajectory_error(const std::vector<GroundTruthSample>& gt, const
 struct PartReport {
   std::optional<ErrorStats> lin, ang;
   std::optional<NeesStats> lin_nees, ang_nees;  // where the part's files have covariances
+  std::optional<StillStats> still;  // angular, where the sequence has still phases
   double coverage = 0;  // fraction of gt samples covered by every vector this part has
 };
 

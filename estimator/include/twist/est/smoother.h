@@ -120,7 +120,7 @@ struct SmootherStats {
   long restarts = 0;             // after a gap longer than max_gap_ns
   double update_seconds_total = 0.0;
   double update_seconds_max = 0.0;
-  long solver_iterations = 0;    // Ceres iterations (nonlinear cases)
+  long solver_iterations = 0;    // Ceres or IRLS iterations (the nonlinear and robust windows)
   void print(std::ostream& os) const;
 };
 

@@ -29,6 +29,7 @@ struct GenOptions {
   TimeNs duration_ns = 2'000'000'000; // length of the sequence
   std::uint64_t seed = 1;             // one seed drives trajectory, events, radar and IMU
   double peak_rate_rad_s = 0.0;       // agile profiles: peak |w_B| (0: profile default)
+  double rest_s = 0.0;                // agile profiles: s still at both ends (0: none)
   std::string noise = "none";         // "none" or "realistic": presets of events, radar and IMU
   bool events = true;                 // render and write events.h5
   bool radar = true;                  // ray-cast and write radar.csv

@@ -28,6 +28,8 @@ struct TrajectoryOptions {
   double duration_s = 10.0;       // s
   std::uint64_t seed = 1;         // same seed, same trajectory
   double peak_rate_rad_s = 0.0;   // agile profiles: peak |w_B|; 0 = the profile's default
+  double rest_s = 0.0;            // agile profiles: still for this long at both ends (eased in
+                                  // and out over 0.2 s), as a real manoeuvre starts and stops
   Pose start;                     // T_W_B at t = 0 heading along +x of this pose (from the scene)
 };
 
