@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <random>
 #include <sstream>
 
@@ -368,6 +369,119 @@ TEST(EventFrontEnd, MemoryStaysBoundedOnALongStream) {
   // Flows of the slices still waiting for the delay (10 ms at most: 5 slices) and the window,
   // plus the events chosen for fits in that time: a few budgets.
   EXPECT_LT(worst, static_cast<std::size_t>(10 * o.fits_per_slice));
+}
+
+// Background activity: Poisson events at `rate` (events/s) over the sensor in [t0, t1), any
+// pixel and polarity, merged into `ev` in time order.
+void add_noise(std::vector<Event>& ev, TimeNs t0, TimeNs t1, double rate, int W, int H, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::exponential_distribution<double> gap(rate);
+  std::uniform_int_distribution<int> ux(0, W - 1), uy(0, H - 1), up(0, 1);
+  for (double t = ns_to_s(t0) + gap(rng); t < ns_to_s(t1); t += gap(rng))
+    ev.push_back(test::make_event(s_to_ns(t), ux(rng), uy(rng), up(rng) ? 1 : -1));
+  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+}
+
+// A rotation of `rate` for 60 ms (the 0.5 rad/s case slows to rest, the 5 rad/s one turns to a
+// blank view), then 60 ms with no motion: background activity only, as throughout.
+std::vector<Event> then_quiet(double rate, TimeNs lead_in, std::uint32_t seed) {
+  const auto calib = test_camera(mount(false));
+  const Vec3 w = kRotW.normalized() * rate;
+  std::vector<Event> ev = render(calib, body_motion(mount(false), w, Vec3::Zero()), 1.5, 0.06, seed);
+  for (Event& e : ev) e.t += lead_in;
+  add_noise(ev, kT0, kT0 + lead_in + 120'000'000, 20000.0, calib.width, calib.height, seed + 7);
+  return ev;
+}
+
+// Quiet after slow motion: every slice of the still phase is written as exactly w = 0, its sigma
+// the event-count bound safety (n + 3 sqrt(n) + 3) / (K T) of the header (recomputed here from the
+// events and the front-end's own solves); nothing is written after fast motion (the quiet of a
+// view that turned blank says nothing) nor with the option off. Output stays in time order.
+TEST(EventFrontEnd, QuietViewAfterSlowMotionIsStillWithTheEventBound) {
+  const auto calib = test_camera(mount(false));
+  const auto slow = then_quiet(0.5, 0, 11);
+  EventFrontEnd fe(calib);
+  fe.add_events(slow);
+  fe.flush();
+  const auto est = fe.take_estimates();
+  const EventStillOptions so;
+  const double T = 3 * 0.002;  // solve_slices slices of 1 / 500 Hz
+  // K as the front-end measures it: events per second per rad/s of its last 64 textured solves
+  // (those straddling the end of the motion count fewer events per radian: conservative).
+  std::deque<double> k;
+  int still = 0, moving_ok = 0;
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    if (i) {
+      EXPECT_GT(est[i].t, est[i - 1].t);
+    }
+    const double rate = est[i].value.norm();
+    const TimeNs a = est[i].t - 3000000, b = est[i].t + 3000000;  // the solve's window
+    const auto n = static_cast<double>(std::count_if(slow.begin(), slow.end(), [&](const Event& e) { return e.t >= a && e.t < b; }));
+    if (rate != 0.0) {
+      EXPECT_LT(est[i].t, kT0 + 70'000'000);  // solves only while motion is in the window
+      if (est[i].t > kT0 + 10'000'000 && est[i].t < kT0 + 57'000'000 && std::abs(rate - 0.5) < 0.1) ++moving_ok;
+      if (rate >= so.texture_rate) k.push_back(n / T / rate);
+      if (k.size() > static_cast<std::size_t>(so.texture_solves)) k.pop_front();
+      continue;
+    }
+    EXPECT_GE(est[i].t, kT0 + 57'000'000) << "still while the view moves";
+    ++still;
+    const double sigma = std::sqrt(est[i].cov(0, 0));
+    EXPECT_EQ(est[i].cov, Mat3::Identity() * sigma * sigma);
+    const double k_min = *std::min_element(k.begin(), k.end());
+    const double bound = std::max(so.min_sigma, so.safety * (n + 3 * std::sqrt(n) + 3) / (k_min * T));
+    EXPECT_NEAR(sigma, bound, 1e-9 * bound) << "n = " << n;
+    EXPECT_LT(sigma, so.entry_rate);
+  }
+  std::cout << "slow then quiet: " << moving_ok << " moving estimates within 0.1 rad/s, " << still
+            << " still estimates, sigma " << (still ? std::sqrt(est.back().cov(0, 0)) : nan()) << " rad/s\n";
+  EXPECT_GE(moving_ok, 20);  // of the 23 slices from 10 to 57 ms
+  EXPECT_GE(still, 20);     // of the 25 slices from 70 to 120 ms
+  EXPECT_EQ(fe.stats().still_estimates,
+            static_cast<std::uint64_t>(std::count_if(est.begin(), est.end(), [](const VectorEstimate& e) { return e.value.norm() == 0.0; })));
+
+  // Fast motion, then quiet: no still estimate.
+  EventFrontEnd fast(calib);
+  fast.add_events(then_quiet(5.0, 0, 12));
+  fast.flush();
+  for (const auto& e : fast.take_estimates()) {
+    EXPECT_NE(e.value.norm(), 0.0) << "at " << e.t;
+  }
+  EXPECT_EQ(fast.stats().still_estimates, 0u);
+
+  // Off: nothing but solves.
+  EventFrontEndOptions off;
+  off.still.enabled = false;
+  EventFrontEnd none(calib, off);
+  none.add_events(slow);
+  none.flush();
+  EXPECT_EQ(none.stats().still_estimates, 0u);
+  for (const auto& e : none.take_estimates()) {
+    EXPECT_LT(e.t, kT0 + 70'000'000);
+  }
+}
+
+// A start at rest: 40 ms of background activity before slow motion. The quiet run before the
+// first textured solve is written once that solve gives K, before it and in time order.
+TEST(EventFrontEnd, StartAtRestIsBackfilledOnceTheTextureIsSeen) {
+  const auto calib = test_camera(mount(false));
+  const TimeNs lead = 40'000'000;
+  const auto ev = then_quiet(0.5, lead, 13);
+  EventFrontEnd fe(calib);
+  fe.add_events(ev);
+  fe.flush();
+  const auto est = fe.take_estimates();
+  int early = 0;
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    if (i) {
+      EXPECT_GT(est[i].t, est[i - 1].t);
+    }
+    if (est[i].t < kT0 + lead - 5'000'000) {
+      EXPECT_EQ(est[i].value.norm(), 0.0) << "at " << est[i].t;
+      ++early;
+    }
+  }
+  EXPECT_GE(early, 15);  // of the 17 slices before the motion's first 5 ms
 }
 
 TEST(EventFrontEnd, BadInputIsRefusedWithTheReason) {

@@ -415,6 +415,68 @@ TEST(Smoother, CameraOnlyLeavesLinearVelocityNaN) {
   }
 }
 
+// Radar over 2 s, the camera over the first second only: past the camera's last measurement w
+// rests on the jerk prior alone and its sigma grows fast (q = 1000 rad/s^3/sqrt(Hz): past
+// 1 rad/s some 20 ms later); from there on it is NaN, not an extrapolation. Each output is the
+// unlimited run's where that run's sigma is within max_sigma_angular, NaN where not.
+TEST(Smoother, AngularGapLongerThanTheSplineBridgesIsNaN) {
+  const Truth truth = sine_truth();
+  auto run_gap = [&](double max_sigma) {
+    SmootherOptions o;
+    o.max_sigma_angular = max_sigma;
+    FixedLagSmoother s(o);
+    std::vector<TwistEstimate> out;
+    for (TimeNs t = 0; t <= 2 * kNsPerS; t += 2 * kMs) {
+      if (t % (50 * kMs) == 0) {
+        RadarVelocityMeasurement m;
+        m.t = t;
+        m.v_S = truth.v(t);
+        m.cov = Mat3::Identity() * 1e-4;
+        EXPECT_TRUE(s.add(m).accepted);
+      }
+      if (t <= kNsPerS) {
+        AngularVelocityMeasurement m;
+        m.t = t;
+        m.w_C = truth.w(t);
+        m.cov = Mat3::Identity() * 1e-4;
+        EXPECT_TRUE(s.add(m).accepted);
+      }
+      if (s.update_due()) s.update();
+      for (auto& e : s.take_output()) out.push_back(e);
+    }
+    s.flush();
+    for (auto& e : s.take_output()) out.push_back(e);
+    return out;
+  };
+  const auto limited = run_gap(1.0), free = run_gap(0.0);
+  ASSERT_EQ(limited.size(), free.size());
+  int nan_after = 0, finite_gap = 0;
+  for (std::size_t i = 0; i < limited.size(); ++i) {
+    const TwistEstimate &a = limited[i], &b = free[i];
+    ASSERT_EQ(a.t, b.t);
+    EXPECT_TRUE(a.v.allFinite()) << a.t;
+    EXPECT_EQ(a.v, b.v);
+    EXPECT_TRUE(b.w.allFinite()) << b.t;  // no limit: the extrapolation is written
+    for (int c = 0; c < 3; ++c) {
+      if (b.cov(3 + c, 3 + c) <= 1.0) {
+        EXPECT_EQ(a.w[c], b.w[c]) << a.t;
+        EXPECT_EQ(a.cov(3 + c, 3 + c), b.cov(3 + c, 3 + c));
+      } else {
+        EXPECT_TRUE(std::isnan(a.w[c])) << a.t;
+        EXPECT_TRUE(std::isnan(a.cov(3 + c, 3 + c)));
+        EXPECT_TRUE(std::isnan(a.cov(0, 3 + c)));  // its row and column go with it
+      }
+    }
+    if (a.t < kNsPerS) {
+      EXPECT_TRUE(a.w.allFinite()) << a.t;
+    }
+    if (a.t > kNsPerS && a.t < kNsPerS + 50 * kMs && a.w.allFinite()) ++finite_gap;
+    if (a.t > kNsPerS + 200 * kMs) nan_after += a.w.array().isNaN().all();
+  }
+  EXPECT_GE(finite_gap, 2);  // the spline bridges the first milliseconds
+  EXPECT_GT(nan_after, 100);  // 160 samples from 1.2 to 2 s
+}
+
 TEST(Smoother, PlanarRadarLeavesVzNaN) {
   SmootherOptions o;
   Scenario su;

@@ -290,7 +290,9 @@ int stress(const fs::path& out, const StressOptions& so, bool quiet) {
     for (const auto& p : so.profiles) {
       for (int m = 0; m < 3; ++m) {
         md << "| " << p << " | " << methods[m] << " |";
-        std::string breaks = "> " + cell(so.rates.back());
+        std::ostringstream last;
+        last << "> " << so.rates.back();
+        std::string breaks = last.str();
         json << (ci++ ? ", " : "") << "\"" << scene << " / " << p << " / " << methods[m] << "\": {\"rates\": [";
         std::string aves;
         for (std::size_t k = 0; k < so.rates.size(); ++k) {

@@ -235,12 +235,21 @@ struct FixedLagSmoother::Impl {
         for (int j = 0; j < kOrder; ++j) ok[c] = ok[c] && (B[j] == 0.0 || knots.obs[knots.slot(seg + j)][c]);
       }
     }
+    Mat6 C;
+    if (with_cov && in_factor) {
+      C = factor.quadratic_form(Jr);
+      // Determined only through the jerk prior, far from the data: an extrapolation, not an
+      // estimate (its sigma says so, but a reader of the value alone would not know).
+      for (int a = 0; a < 6; ++a) {
+        const double limit = a < 3 ? opt.max_sigma_linear : opt.max_sigma_angular;
+        if (limit > 0 && !(C(a, a) <= limit * limit)) ok[a] = false;
+      }
+    }
     for (int c = 0; c < 3; ++c) {
       e.v[c] = ok[c] ? v[c] : nan();
       e.w[c] = ok[3 + c] ? w[c] : nan();
     }
     if (with_cov && in_factor) {
-      const Mat6 C = factor.quadratic_form(Jr);
       for (int a = 0; a < 6; ++a)
         for (int c = 0; c < 6; ++c) e.cov(a, c) = ok[a] && ok[c] ? 0.5 * (C(a, c) + C(c, a)) : nan();
     }

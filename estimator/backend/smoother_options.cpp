@@ -41,6 +41,8 @@ const io::Fields<SmootherOptions>& SmootherOptions::fields() {
       .value("max_iterations", &S::max_iterations, "", "Ceres (or IRLS) iterations per update", ge(1))
       .value("function_tolerance", &S::function_tolerance, "", "Ceres relative cost change to stop", in(0, 1, "()"))
       .value("observability_eps", &S::observability_eps, "", "eigenvalue of the scaled information deemed zero", in(0, 1e-2, "()"))
+      .value("max_sigma_angular", &S::max_sigma_angular, "rad/s", "outputs of w_B less certain than this are NaN (0: no limit)", ge(0))
+      .value("max_sigma_linear", &S::max_sigma_linear, "m/s", "the same for v_B", ge(0))
       .rule("max_gap_ns", [](const S& o) { return o.max_gap_ns > 2 * o.knot_spacing_ns; },
             "must exceed two knot spacings");
   return f;

@@ -185,6 +185,9 @@ void EventFrontEnd::solve(std::size_t index) {
     solve_flows_.insert(solve_flows_.end(), slices_[j].flows.begin(), slices_[j].flows.end());
 
   const TimeNs t_mid = (slices_[first].start + s.start + period_ns_) / 2 + offset_ns_;
+  double window_events = 0;
+  for (std::size_t j = first; j <= index; ++j) window_events += static_cast<double>(slices_[j].events);
+  const double window_s = ns_to_s(static_cast<TimeNs>(index - first + 1) * period_ns_);
   const Vec3 v_C = camera_velocity(t_mid);
   Vec3 w_C_prev;
   const Vec3* w_init = nullptr;
@@ -205,8 +208,22 @@ void EventFrontEnd::solve(std::size_t index) {
   score_ = last_.ok ? last_.score : nan();
   if (!last_.ok) {
     stats_.last_refusal = last_.reason;
+    quiet(t_mid, window_events, window_s);
     return;
   }
+  // The view's events per radian, from solves fast enough that noise is a small part of them.
+  const double rate = last_.w.norm();
+  if (rate >= opt_.still.texture_rate) {
+    texture_k_.push_back(window_events / window_s / rate);
+    while (texture_k_.size() > static_cast<std::size_t>(opt_.still.texture_solves)) texture_k_.pop_front();
+  }
+  slow_ = rate < opt_.still.entry_rate;
+  // The quiet run just before the first texture (a start at rest), if the motion began slowly;
+  // older quiet windows went before an estimate already handed out, and the output stays in
+  // time order.
+  if (!texture_k_.empty() && slow_)
+    for (const Quiet& q : waiting_) write_still(q.t, q.n, q.T);
+  waiting_.clear();
   if (w_init && !last_.searched) ++stats_.warm_starts_kept;
   ++stats_.estimates;
   VectorEstimate est;
@@ -217,6 +234,30 @@ void EventFrontEnd::solve(std::size_t index) {
   est.cov = scale * (R_BC_ * last_.cov * R_BC_.transpose());
   w_B_ = est.value;
   out_.push_back(est);
+}
+
+void EventFrontEnd::quiet(TimeNs t, double n, double T) {
+  if (!opt_.still.enabled || !slow_) return;
+  if (texture_k_.empty()) {
+    waiting_.push_back({t, n, T});
+    while (waiting_.size() > static_cast<std::size_t>(opt_.still.backfill_slices)) waiting_.pop_front();
+    return;
+  }
+  write_still(t, n, T);
+}
+
+// sigma = max(min_sigma, safety (n + 3 sqrt(n) + 3) / (K T)) with K the least recent texture.
+void EventFrontEnd::write_still(TimeNs t, double n, double T) {
+  const double k = *std::min_element(texture_k_.begin(), texture_k_.end());
+  const double sigma = std::max(opt_.still.min_sigma, opt_.still.safety * (n + 3.0 * std::sqrt(n) + 3.0) / (k * T));
+  if (!(sigma < opt_.still.entry_rate)) return;  // too many events to rule out motion
+  VectorEstimate est;
+  est.t = t;
+  est.value = Vec3::Zero();
+  est.cov = Mat3::Identity() * (sigma * sigma);
+  w_B_ = est.value;
+  out_.push_back(est);
+  ++stats_.still_estimates;
 }
 
 // The running scale lambda of the header: z = d^T S^-1 d / 3 from the second difference of

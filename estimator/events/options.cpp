@@ -105,6 +105,20 @@ AngularSolveOptions AngularSolveOptions::from_yaml(const YAML::Node& node, const
 void AngularSolveOptions::print(std::ostream& os, int indent) const { fields().print(os, *this, indent); }
 void AngularSolveOptions::validate() const { io::check_options(fields(), *this, "events.solver"); }
 
+// ---------------------------------------------------------------------------- still phases
+const io::Fields<EventStillOptions>& EventStillOptions::fields() {
+  using S = EventStillOptions;
+  static const io::Fields<S> f = io::Fields<S>()
+      .value("enabled", &S::enabled, "", "quiet windows of a view with known texture give w = 0")
+      .value("entry_rate", &S::entry_rate, "rad/s", "only after a solve slower than this; larger bounds unused", gt(0))
+      .value("texture_rate", &S::texture_rate, "rad/s", "solves at least this fast measure the view's events per radian", gt(0))
+      .value("texture_solves", &S::texture_solves, "", "that is the least of the last this many", ge(1))
+      .value("safety", &S::safety, "", "factor on the event-count bound (axes fire unequally)", ge(1))
+      .value("min_sigma", &S::min_sigma, "rad/s", "floor of sigma", gt(0))
+      .value("backfill_slices", &S::backfill_slices, "", "quiet slices before the first solve, written then", ge(0));
+  return f;
+}
+
 // ---------------------------------------------------------------------------- front-end
 const io::Fields<EventFrontEndOptions>& EventFrontEndOptions::fields() {
   using S = EventFrontEndOptions;
@@ -126,7 +140,8 @@ const io::Fields<EventFrontEndOptions>& EventFrontEndOptions::fields() {
       .time("consistency_time_constant_ns", &S::consistency_time_constant_ns, "its averaging time", gt(0))
       .section("sae", &S::sae, SaeOptions::fields(), "surface of active events")
       .section("plane", &S::plane, PlaneFitOptions::fields(), "local plane fit")
-      .section("solver", &S::solver, AngularSolveOptions::fields(), "angular-velocity solve");
+      .section("solver", &S::solver, AngularSolveOptions::fields(), "angular-velocity solve")
+      .section("still", &S::still, EventStillOptions::fields(), "a quiet view after slow motion: w = 0 with a bound");
   return f;
 }
 

@@ -123,7 +123,8 @@ void EstimatorSummary::print(std::ostream& os) const {
   os << "  radar scans: " << scans << " (" << scans_ok << " used, " << scans - scans_ok << " refused"
      << (last_scan_refusal.empty() ? "" : "; last refusal: " + last_scan_refusal) << ")\n";
   os << "  events: " << events << " -> " << fits_ok << " normal flows (" << fits_attempted << " fits tried) -> "
-     << angular_estimates << " angular estimates (" << warm_starts_kept << " from the warm start alone)\n";
+     << angular_estimates << " angular estimates (" << warm_starts_kept << " from the warm start alone, "
+     << still_estimates << " still: w = 0 in a quiet view)\n";
   if (imu_samples) os << "  imu: " << imu_samples << " samples (validated, not fused)\n";
   for (const auto& n : doppler_noise)
     os << "  radar " << n.radar << ": Doppler noise unstated, found " << std::setprecision(3) << n.doppler

@@ -393,6 +393,7 @@ EstimatorSummary Pipeline::summary() const {
     s.fits_attempted = efe_->stats().fits_attempted;
     s.fits_ok = efe_->stats().fits_ok;
     s.warm_starts_kept = efe_->stats().warm_starts_kept;
+    s.still_estimates = efe_->stats().still_estimates;
   }
   if (smoother_) {
     s.smoother = smoother_->stats();

@@ -229,6 +229,7 @@ pyb::dict summary_dict(const est::EstimatorSummary& s) {
   d["fits_attempted"] = s.fits_attempted;
   d["fits_ok"] = s.fits_ok;
   d["warm_starts_kept"] = s.warm_starts_kept;
+  d["still_estimates"] = s.still_estimates;
   d["angular_priors"] = s.angular_priors;
   d["imu_samples"] = s.imu_samples;
   pyb::list noise, offsets, yaws;
@@ -428,6 +429,7 @@ pyb::dict frontend_stats(const est::EventFrontEnd& f) {
   d["slices"] = s.slices;
   d["estimates"] = s.estimates;
   d["warm_starts_kept"] = s.warm_starts_kept;
+  d["still_estimates"] = s.still_estimates;
   d["fits_dropped_at_end"] = s.fits_dropped_at_end;
   d["covariance_scale"] = s.covariance_scale;
   d["last_refusal"] = s.last_refusal;

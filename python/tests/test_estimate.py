@@ -65,7 +65,12 @@ def test_folder_equals_cli(room, default_cli):
     cov = est["twist"]["cov"]
     assert cov.shape == (len(est["twist"]["t_ns"]), 6, 6)
     assert_close(cov, np.transpose(cov, (0, 2, 1)), "twist covariance symmetric")
-    assert (np.diagonal(cov, axis1=1, axis2=2) > 0).all()
+    # A component's variance is there exactly where its value is (the smoother writes NaN for
+    # both where the spline would only extrapolate), and positive.
+    var = np.diagonal(cov, axis1=1, axis2=2)
+    vals = np.stack([est["twist"][k] for k in ("vx", "vy", "vz", "wx", "wy", "wz")], axis=1)
+    assert (np.isfinite(var) == np.isfinite(vals)).all()
+    assert (var[np.isfinite(var)] > 0).all() and np.isfinite(var).mean() > 0.5
 
 
 def test_sequence_object_equals_cli(room, default_cli):

@@ -58,7 +58,10 @@ def test_with_radar_velocities_equals_full_run(room):
     assert_close(np.concatenate([p["w"] for p in parts]), np.stack([ang["wx"], ang["wy"], ang["wz"]], axis=1), "w")
     # Without the velocities the camera's translation is unmodelled: other numbers.
     alone = run_frontend(seq, None, 100000)
-    assert not np.allclose(alone["w"], np.stack([ang["wx"], ang["wy"], ang["wz"]], axis=1), rtol=0, atol=1e-6)
+    # (compared where both have an estimate: the still phases differ in length too)
+    _, ia, ib = np.intersect1d(alone["t_ns"], ang["t_ns"], return_indices=True)
+    assert len(ia) > 100
+    assert not np.allclose(alone["w"][ia], np.stack([ang["wx"], ang["wy"], ang["wz"]], axis=1)[ib], rtol=0, atol=1e-6)
 
 
 def test_sequence_as_camera_and_bad_input(room):

@@ -45,6 +45,30 @@
 
 namespace twist::est {
 
+// A view the front-end has seen texture in bounds |w| once it falls quiet (DESIGN 2.2, still
+// phases). Through the view's texture the event rate grows with the rotation rate,
+//   r(w) = r_0 + K |w|   (r_0 the sensor's noise floor, K events per radian of this view),
+// and K is measured on the solves before the quiet: the view is the same, since it cannot
+// change without events. A refused window with n events over T then bounds
+//   |w| <= (n + 3 sqrt(n) + 3) / (K T)   (the Poisson upper limit; noise counted as motion, so
+// it is conservative), and the front-end writes w = 0 with sigma = safety * bound on each axis.
+// It does so only after a slow solve (the body slowing to rest, not a fast view turning to a
+// blank sky, whose quiet tells nothing) and, at the start, for the quiet run just before the
+// first textured solve if that solve is slow.
+struct EventStillOptions {
+  bool enabled = true;          // quiet windows of a view with known texture give w = 0
+  double entry_rate = 1.0;      // rad/s: only after a solve slower than this; a bound above it is not written
+  double texture_rate = 0.1;    // rad/s: solves at least this fast measure K (noise, about 0.1 M
+                                // events/s in `realistic`, is then a small part of their events)
+  int texture_solves = 64;      // K is the least of the last this many (the axis that fires least)
+  double safety = 3.0;          // factor on the bound: K differs by axis (a roll about the optical
+                                // axis fires about 2.5 times less per radian than a pan)
+  double min_sigma = 0.005;     // rad/s: floor of sigma
+  int backfill_slices = 500;    // the newest this many quiet slices before the first texture are written then
+
+  static const io::Fields<EventStillOptions>& fields();  // YAML keys, units, comments, checks
+};
+
 struct EventFrontEndOptions {
   enum class Route { kNormalFlow, kEpipolar };
   Route route = Route::kNormalFlow;  // "normal_flow" (general, default) or "epipolar" (paper)
@@ -71,6 +95,7 @@ struct EventFrontEndOptions {
   SaeOptions sae;                    // surface of active events
   PlaneFitOptions plane;             // local plane fit
   AngularSolveOptions solver;        // angular-velocity solve
+  EventStillOptions still;           // a quiet view after slow motion: w = 0 with a bound
 
   static const io::Fields<EventFrontEndOptions>& fields();  // YAML keys, units, comments, checks
   // Reads the keys present over the defaults; InputError "file:line: events.key: problem".
@@ -87,6 +112,7 @@ struct EventFrontEndStats {
   std::uint64_t fit_failures[7] = {0, 0, 0, 0, 0, 0, 0};  // by FitStatus
   std::uint64_t slices = 0;           // slices closed with events in them
   std::uint64_t estimates = 0;        // of them, solved
+  std::uint64_t still_estimates = 0;  // w = 0 written for quiet windows (EventStillOptions)
   std::uint64_t warm_starts_kept = 0;  // of them, started from the warm start alone (no LMedS search)
   std::uint64_t fits_dropped_at_end = 0;  // chosen events the stream ended before fitting
   double covariance_scale = 1.0;      // the consistency scale applied to the latest estimate
@@ -146,6 +172,9 @@ class EventFrontEnd {
   void solve_ready(TimeNs now, bool all);
   void solve(std::size_t index);
   void adapt_times(std::vector<double>& g_px);
+  // A refused window of n events over T seconds ending the slice stamped t (EventStillOptions).
+  void quiet(TimeNs t, double n, double T);
+  void write_still(TimeNs t, double n, double T);
   Vec3 camera_velocity(TimeNs t_body) const;
 
   EventFrontEndOptions opt_;
@@ -179,6 +208,15 @@ class EventFrontEnd {
   std::optional<Vec3> w_B_;  // latest estimate (lever arm, warm start)
   double score_ = std::numeric_limits<double>::quiet_NaN();  // its LMedS score (AngularSolveResult::score)
   int solves_since_search_ = 0;  // solves since the last full LMedS search
+  // Still phases: K of the last textured solves (events / s per rad / s), whether the latest
+  // solve was slow (true before the first), and the quiet windows before the first K.
+  struct Quiet {
+    TimeNs t;
+    double n, T;
+  };
+  std::deque<double> texture_k_;
+  bool slow_ = true;
+  std::deque<Quiet> waiting_;
   std::optional<std::pair<TimeNs, Vec3>> v_B_;
   AngularSolveResult last_;
   std::vector<VectorEstimate> out_;

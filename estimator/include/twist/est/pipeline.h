@@ -99,6 +99,7 @@ struct EstimatorSummary {
   std::size_t events = 0, angular_estimates = 0;  // event front-end
   std::size_t fits_attempted = 0, fits_ok = 0;  // its plane fits
   std::size_t warm_starts_kept = 0;             // solves started from the warm start alone
+  std::size_t still_estimates = 0;              // w = 0 written for a quiet view (EventStillOptions)
   std::size_t angular_priors = 0;               // radar only: prior w samples given to the smoother
   std::size_t imu_samples = 0;                  // validated and counted, not fused (yet)
   struct FoundNoise {

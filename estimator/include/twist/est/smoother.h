@@ -77,6 +77,12 @@ struct SmootherOptions {
   int max_iterations = 20;               // Ceres (or IRLS) iterations per update (nonlinear cases)
   double function_tolerance = 1e-12;     // Ceres relative cost change to stop
   double observability_eps = 1e-10;      // eigenvalue of the scaled information deemed zero
+  double max_sigma_angular = 1.0;        // rad/s: an output component with a larger standard
+                                         //   deviation is NaN: the spline extrapolated it past
+                                         //   its data (0: no limit; outputs with covariance)
+  double max_sigma_linear = 10.0;        // m/s, the same for v_B; wide, since one radar alone
+                                         //   gives v_y through the prior on w and its lever arm
+                                         //   (nuScenes front radar: 1.5 to 2.5 m/s, and wanted)
 
   // True when the problem is linear in the knots (direct solve, exact marginalisation).
   bool linear() const {
