@@ -175,9 +175,10 @@ RadarEgoResult refine(Prepared& P, const Vec3& v_consensus, const RadarEgoOption
 
 namespace {
 
+// P: the scan's layout, filled here (passed in so that the re-solves of an unknown noise reuse
+// its buffers).
 RadarEgoResult solve_scan(const RadarScan& scan, const RadarCalibration& radar, const RadarEgoOptions& opt,
-                          std::uint64_t seed) {
-  Prepared P;
+                          std::uint64_t seed, Prepared& P) {
   if (std::string bad = prepare(scan, radar, opt, P); !bad.empty()) return refuse(bad);
   const double k2 = opt.inlier_sigma * opt.inlier_sigma;
   RadarEgoResult res, zero;
@@ -210,7 +211,8 @@ RadarEgoResult solve_scan(const RadarScan& scan, const RadarCalibration& radar, 
 
 RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibration& radar,
                                        const RadarEgoOptions& opt, std::uint64_t seed) {
-  RadarEgoResult res = solve_scan(scan, radar, opt, seed);
+  Prepared P;
+  RadarEgoResult res = solve_scan(scan, radar, opt, seed, P);
   if (!std::isnan(radar.noise.doppler)) return res;
   // Unknown noise: re-solve with the scale the inliers show. The gate moves with it, so this is
   // a fixed-point iteration; from a guess too small it grows (the truncated residuals still
@@ -222,7 +224,7 @@ RadarEgoResult estimate_radar_velocity(const RadarScan& scan, const RadarCalibra
     // hypothesis exactly for most detections of a scan, and the scale would collapse to 0.
     found.noise.doppler = std::clamp(res.doppler_sigma * res.residual_scale, 0.25 * opt.doppler_sigma_start,
                                      4.0 * opt.doppler_sigma_start);
-    RadarEgoResult next = solve_scan(scan, found, opt, seed);
+    RadarEgoResult next = solve_scan(scan, found, opt, seed, P);
     if (!next.ok) break;  // keep the last solve that worked
     res = std::move(next);
   }

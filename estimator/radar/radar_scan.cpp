@@ -15,22 +15,32 @@ namespace detail {
 namespace {
 
 // The residual r_i = d_i + h_i^T v (zero for a static point without noise) and its variance
-// s_i^2 at hypothesis v, read straight from the columns (the hot loops inline this).
-template <typename T>
+// s_i^2 at hypothesis v, read straight from the columns (the hot loops inline this). A 2-D
+// scan (kPlanar) has h_z = 0 and e = 0 and its hypotheses v_z = 0: those terms are exact zeros
+// and are skipped.
+template <typename T, bool kPlanar>
 struct Residual {
   const T *__restrict hx, *__restrict hy, *__restrict hz, *__restrict d, *__restrict ax,
       *__restrict ay, *__restrict ex, *__restrict ey, *__restrict ez;
   T vx, vy, vz, sd2;
-  Residual(const T* base, std::ptrdiff_t n, const Vec3& v, double sd2_)
-      : hx(base + kHx * n), hy(base + kHy * n), hz(base + kHz * n), d(base + kD * n),
-        ax(base + kAx * n), ay(base + kAy * n), ex(base + kEx * n), ey(base + kEy * n),
-        ez(base + kEz * n), vx(static_cast<T>(v.x())), vy(static_cast<T>(v.y())),
-        vz(static_cast<T>(v.z())), sd2(static_cast<T>(sd2_)) {}
-  T r(std::ptrdiff_t i) const { return d[i] + hx[i] * vx + hy[i] * vy + hz[i] * vz; }
+  Residual(const T* base, std::ptrdiff_t stride, const Vec3& v, double sd2_)
+      : hx(base + kHx * stride), hy(base + kHy * stride), hz(base + kHz * stride),
+        d(base + kD * stride), ax(base + kAx * stride), ay(base + kAy * stride),
+        ex(base + kEx * stride), ey(base + kEy * stride), ez(base + kEz * stride),
+        vx(static_cast<T>(v.x())), vy(static_cast<T>(v.y())), vz(static_cast<T>(v.z())),
+        sd2(static_cast<T>(sd2_)) {}
+  T r(std::ptrdiff_t i) const {
+    const T rxy = d[i] + hx[i] * vx + hy[i] * vy;
+    if constexpr (kPlanar) return rxy;
+    else return rxy + hz[i] * vz;
+  }
   T s2(std::ptrdiff_t i) const {
     const T a = ax[i] * vx + ay[i] * vy;
-    const T b = ex[i] * vx + ey[i] * vy + ez[i] * vz;
-    return sd2 + a * a + b * b;
+    if constexpr (kPlanar) return sd2 + a * a;
+    else {
+      const T b = ex[i] * vx + ey[i] * vy + ez[i] * vz;
+      return sd2 + a * a + b * b;
+    }
   }
   // 1 for an inlier (r^2 <= k^2 s^2), else 0, as T so that GCC vectorises the loops (a sum of
   // 0 / 1 is exact in any order; separate lane accumulators below let the compiler reorder it
@@ -41,23 +51,17 @@ struct Residual {
   }
 };
 
-Residual<float> fast_residual(const Prepared& P, const Vec3& v) {
-  return {P.fbuf.data(), P.n, v, P.sd2};
-}
-Residual<double> exact_residual(const Prepared& P, const Vec3& v) {
-  return {P.buf.data(), P.n, v, P.sd2};
+template <bool kPlanar>
+Residual<float, kPlanar> fast_residual(const Prepared& P, const Vec3& v) {
+  return {P.fbuf.data(), P.stride, v, P.sd2};
 }
 
 constexpr int kLanes = 8;
 constexpr std::ptrdiff_t kBlock = 64;
 
-}  // namespace
-
-// Inliers of hypothesis v. Counted in blocks; once the count cannot reach `bound` any more the
-// hypothesis is abandoned and a number below `bound` is returned (exact bail-out: a hypothesis
-// that could tie or beat the bound is always counted in full).
-int count_inliers(const Prepared& P, const Vec3& v, double k2, int bound) {
-  const auto R = fast_residual(P, v);
+template <bool kPlanar>
+int count_inliers_impl(const Prepared& P, const Vec3& v, double k2, int bound) {
+  const auto R = fast_residual<kPlanar>(P, v);
   const float fk2 = static_cast<float>(k2);
   const std::ptrdiff_t n = P.n;
   std::ptrdiff_t total = 0;
@@ -74,28 +78,51 @@ int count_inliers(const Prepared& P, const Vec3& v, double k2, int bound) {
   return static_cast<int>(total);
 }
 
+template <bool kPlanar>
+int gate_impl(Prepared& P, const Vec3& v, double k2) {
+  const auto R = fast_residual<kPlanar>(P, v);
+  const float fk2 = static_cast<float>(k2);
+  double* mask = P.ptr(kMask);  // doubles: cannot alias the float columns
+  const std::ptrdiff_t n = P.n;
+  std::ptrdiff_t changed = 0;
+  for (std::ptrdiff_t start = 0; start < n; start += kBlock) {
+    const std::ptrdiff_t end = std::min(n, start + kBlock);
+    float acc[kLanes] = {};  // |fresh - old| is 0 or 1: exact in float, as in count_inliers
+    std::ptrdiff_t i = start;
+    for (; i + kLanes <= end; i += kLanes)
+      for (int j = 0; j < kLanes; ++j) {
+        const float fresh = R.inlier(i + j, fk2);
+        acc[j] += std::abs(fresh - static_cast<float>(mask[i + j]));
+        mask[i + j] = fresh;
+      }
+    for (; i < end; ++i) {
+      const float fresh = R.inlier(i, fk2);
+      acc[0] += std::abs(fresh - static_cast<float>(mask[i]));
+      mask[i] = fresh;
+    }
+    for (int j = 0; j < kLanes; ++j) changed += static_cast<std::ptrdiff_t>(acc[j]);
+  }
+  return static_cast<int>(changed);
+}
+
+}  // namespace
+
+// Inliers of hypothesis v. Counted in blocks; once the count cannot reach `bound` any more the
+// hypothesis is abandoned and a number below `bound` is returned (exact bail-out: a hypothesis
+// that could tie or beat the bound is always counted in full).
+int count_inliers(const Prepared& P, const Vec3& v, double k2, int bound) {
+  return P.planar ? count_inliers_impl<true>(P, v, k2, bound)
+                  : count_inliers_impl<false>(P, v, k2, bound);
+}
+
 // kMask = 1 where r_i^2 <= k^2 s_i^2 at v; returns how many entries changed.
 int gate(Prepared& P, const Vec3& v, double k2) {
-  const auto R = fast_residual(P, v);
-  const float fk2 = static_cast<float>(k2);
-  double* fresh = P.col(kW).data();
-  const std::ptrdiff_t n = P.n;
-  // Through a block on the stack: stores that cannot alias the columns let GCC vectorise.
-  float tmp[kBlock];
-  for (std::ptrdiff_t start = 0; start < n; start += kBlock) {
-    const std::ptrdiff_t len = std::min(kBlock, n - start);
-    for (std::ptrdiff_t j = 0; j < len; ++j) tmp[j] = R.inlier(start + j, fk2);
-    std::copy(tmp, tmp + len, fresh + start);
-  }
-  const Prepared& C = P;
-  const int changed = static_cast<int>((C.col(kW) - C.col(kMask)).abs().sum());
-  P.col(kMask) = C.col(kW);
-  return changed;
+  return P.planar ? gate_impl<true>(P, v, k2) : gate_impl<false>(P, v, k2);
 }
 
 // MSAC cost sum_i min(r_i^2 / s_i^2, k^2): breaks ties between hypotheses of equal count.
 double msac_cost(const Prepared& P, const Vec3& v, double k2) {
-  const auto R = exact_residual(P, v);
+  const Residual<double, false> R(P.buf.data(), P.stride, v, P.sd2);
   double cost = 0.0;
   for (std::ptrdiff_t i = 0; i < P.n; ++i) {
     const double r = R.r(i);
@@ -141,49 +168,104 @@ struct Sums {
   double chi2 = 0.0;      // sum mask (r / s)^2
 };
 
-Mat3 sym3(const double* t) {
-  Mat3 A;
-  A << t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5];
-  return A;
-}
+// Two rows at a time: one SSE2 register of doubles (Eigen maps it to packet operations).
+using Pk = Eigen::Array2d;
+inline Pk load(const double* p, std::ptrdiff_t i) { return Eigen::Map<const Pk>(p + i); }
+inline void store(double* p, std::ptrdiff_t i, const Pk& x) { Eigen::Map<Pk>(p + i) = x; }
 
-// The normal equations at v. Robust weights w(u) from u^2 = (r / s)^2 times the mask (IRLS:
-// minimising sum rho(u) is a sequence of weighted least-squares problems with
-// w = rho'(u) / u), q = w / s^2, then A = sum q h h^T and b = -sum q d h as G^T q; when
-// `final`, also B = sum w q h h^T and chi2. Eigen expressions: vectorised passes.
-Sums accumulate(Prepared& P, const Vec3& v, RadarLoss loss, double c, bool final) {
-  const Prepared& C = P;
-  const double vx = v.x(), vy = v.y(), vz = v.z();
-  P.col(kInv) = (P.sd2 + (C.col(kAx) * vx + C.col(kAy) * vy).square() +
-                 (C.col(kEx) * vx + C.col(kEy) * vy + C.col(kEz) * vz).square())
-                    .inverse();
-  const auto u2 =
-      (C.col(kD) + C.col(kHx) * vx + C.col(kHy) * vy + C.col(kHz) * vz).square() * C.col(kInv);
-  // q = w / s^2 in one pass (w itself only for the final pass).
-  switch (loss) {
-    case RadarLoss::kHuber:  // w = min(1, c / |u|); u = 0 gives min(1, inf) = 1
-      P.col(kQ) = C.col(kMask) * (c / u2.sqrt()).min(1.0) * C.col(kInv);
-      break;
-    case RadarLoss::kCauchy:  // w = 1 / (1 + u^2 / c^2)
-      P.col(kQ) = C.col(kMask) / (1.0 + u2 / (c * c)) * C.col(kInv);
-      break;
-    case RadarLoss::kNone:
-      P.col(kQ) = C.col(kMask) * C.col(kInv);
-      break;
+// The normal equations at v in one pass over the rows, with the point noise of each row folded
+// in as it goes (nothing per row is stored):
+//   s^2 = s_d^2 + (a^T v)^2 + (e^T v)^2,  r = d + h^T v,  u^2 = r^2 / s^2,
+//   w = mask * rho'(u) / u  (IRLS: minimising sum rho(u) is a sequence of weighted least-squares
+//   problems),  q = w / s^2,
+//   A = sum q h h^T,  b = -sum q d h;  when kFinal also B = sum w q h h^T and chi2 = sum mask u^2.
+// Each sum is kept per lane and added at the end (exact up to the order of the additions).
+template <bool kPlanar, RadarLoss kLoss, bool kFinal>
+Sums accumulate_rows(const Prepared& P, const Vec3& v, double c) {
+  const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD),
+               *ax = P.ptr(kAx), *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy),
+               *ez = P.ptr(kEz), *mk = P.ptr(kMask);
+  const double vx = v.x(), vy = v.y(), vz = v.z(), sd2 = P.sd2, c2 = c * c;
+  const double c2_knee = c2 * (1.0 - 1e-12);
+  // A: xx xy xz yy yz zz, then b: x y z; B: xx xy xz yy yz zz.
+  Pk a_xx = Pk::Zero(), a_xy = Pk::Zero(), a_xz = Pk::Zero(), a_yy = Pk::Zero(),
+     a_yz = Pk::Zero(), a_zz = Pk::Zero(), b_x = Pk::Zero(), b_y = Pk::Zero(), b_z = Pk::Zero();
+  Pk B_xx = Pk::Zero(), B_xy = Pk::Zero(), B_xz = Pk::Zero(), B_yy = Pk::Zero(),
+     B_yz = Pk::Zero(), B_zz = Pk::Zero(), chi2 = Pk::Zero();
+  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
+    const Pk x = load(hx, i), y = load(hy, i), d = load(dd, i);
+    const Pk an = load(ax, i) * vx + load(ay, i) * vy;
+    Pk s2 = sd2 + an.square();
+    Pk r = d + x * vx + y * vy;
+    Pk z = Pk::Zero();
+    if constexpr (!kPlanar) {
+      z = load(hz, i);
+      const Pk en = load(ex, i) * vx + load(ey, i) * vy + load(ez, i) * vz;
+      s2 += en.square();
+      r += z * vz;
+    }
+    const Pk inv = s2.inverse();
+    const Pk u2 = r.square() * inv;
+    Pk w = load(mk, i);
+    // Huber: w = min(1, c / |u|) (u = 0: min(inf, 1)), which is exactly 1 wherever u^2 is below
+    // c^2 (1 - 1e-12); most rows are, and skip the square root and the division.
+    if constexpr (kLoss == RadarLoss::kHuber)
+      if ((w * u2 >= c2_knee).any()) w *= (c / u2.sqrt()).min(1.0);
+    if constexpr (kLoss == RadarLoss::kCauchy) w /= 1.0 + u2 / c2;
+    const Pk q = w * inv;
+    const Pk qx = q * x, qy = q * y;
+    a_xx += qx * x;
+    a_xy += qx * y;
+    a_yy += qy * y;
+    b_x += qx * d;
+    b_y += qy * d;
+    if constexpr (!kPlanar) {
+      const Pk qz = q * z;
+      a_xz += qx * z;
+      a_yz += qy * z;
+      a_zz += qz * z;
+      b_z += qz * d;
+    }
+    if constexpr (kFinal) {
+      const Pk wq = w * q, wqx = wq * x, wqy = wq * y;
+      B_xx += wqx * x;
+      B_xy += wqx * y;
+      B_yy += wqy * y;
+      if constexpr (!kPlanar) {
+        B_xz += wqx * z;
+        B_yz += wqy * z;
+        B_zz += wq * z * z;
+      }
+      chi2 += load(mk, i) * u2;
+    }
   }
-  Eigen::Matrix<double, kG, 1> t = C.G().transpose() * C.col(kQ).matrix();
   Sums S;
-  S.A = sym3(t.data());
-  S.b << -t[6], -t[7], -t[8];
-  if (final) {
-    P.col(kQ) = C.col(kQ).square() / C.col(kInv);  // w q = q^2 s^2
-    t = C.G().transpose() * C.col(kQ).matrix();
-    S.B = sym3(t.data());
-    S.chi2 = (C.col(kMask) * u2).sum();
+  S.A << a_xx.sum(), a_xy.sum(), a_xz.sum(), a_xy.sum(), a_yy.sum(), a_yz.sum(), a_xz.sum(),
+      a_yz.sum(), a_zz.sum();
+  S.b << -b_x.sum(), -b_y.sum(), -b_z.sum();
+  if constexpr (kFinal) {
+    S.B << B_xx.sum(), B_xy.sum(), B_xz.sum(), B_xy.sum(), B_yy.sum(), B_yz.sum(), B_xz.sum(),
+        B_yz.sum(), B_zz.sum();
+    S.chi2 = chi2.sum();
   }
   return S;
 }
 
+template <bool kPlanar, bool kFinal>
+Sums accumulate_loss(const Prepared& P, const Vec3& v, RadarLoss loss, double c) {
+  switch (loss) {
+    case RadarLoss::kHuber: return accumulate_rows<kPlanar, RadarLoss::kHuber, kFinal>(P, v, c);
+    case RadarLoss::kCauchy: return accumulate_rows<kPlanar, RadarLoss::kCauchy, kFinal>(P, v, c);
+    case RadarLoss::kNone: break;
+  }
+  return accumulate_rows<kPlanar, RadarLoss::kNone, kFinal>(P, v, c);
+}
+
+Sums accumulate(const Prepared& P, const Vec3& v, RadarLoss loss, double c, bool final) {
+  if (P.planar)
+    return final ? accumulate_loss<true, true>(P, v, loss, c) : accumulate_loss<true, false>(P, v, loss, c);
+  return final ? accumulate_loss<false, true>(P, v, loss, c) : accumulate_loss<false, false>(P, v, loss, c);
+}
 
 }  // namespace
 
@@ -288,8 +370,11 @@ std::string cond_refusal(double cond, const RadarEgoOptions& opt) {
   return os.str();
 }
 
-std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
-                    const RadarEgoOptions& opt, Prepared& P) {
+namespace {
+
+// The refusals of a scan that do not depend on its detections, in the order they are reported.
+std::string header_refusal(const RadarScan& scan, const RadarCalibration& radar,
+                           const RadarEgoOptions& opt) {
   if (std::string bad = opt.validate(); !bad.empty()) return "invalid options: " + bad;
   if (radar.dims != 2 && radar.dims != 3)
     return "radar '" + radar.name + "' has dims " + std::to_string(radar.dims) + " (2 or 3)";
@@ -307,7 +392,18 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
            " Doppler values";
   if (n > static_cast<std::size_t>(std::numeric_limits<int>::max() / 16))
     return "scan has too many detections (" + std::to_string(n) + ")";
+  return {};
+}
 
+bool solved_planar(const RadarCalibration& radar, const RadarEgoOptions& opt, bool flat) {
+  return radar.dims == 2 || (opt.planar_when_flat && flat);
+}
+
+// The refusal for the detections themselves (a non-finite value, a point too close, too few
+// points), found again one detection at a time: the fast passes only flag that one exists.
+std::string detection_refusal(const RadarScan& scan, const RadarCalibration& radar,
+                              const RadarEgoOptions& opt) {
+  const std::size_t n = scan.points.size();
   bool flat = true;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& p = scan.points[i];
@@ -315,59 +411,103 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
       return "detection " + std::to_string(i) + " has a non-finite position or Doppler";
     if (p.z() != 0.0) flat = false;
   }
-  P.planar = radar.dims == 2 || (opt.planar_when_flat && flat);
-  P.m = P.planar ? 2 : 3;
-  P.n = static_cast<int>(n);
+  const bool planar = solved_planar(radar, opt, flat);
+  std::size_t nearest = 0;
+  double r_min = kInf;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& p = scan.points[i];
+    const double z = planar ? 0.0 : p.z();
+    const double rxy = std::sqrt(p.x() * p.x() + p.y() * p.y());
+    const double r = std::sqrt(rxy * rxy + z * z);
+    if (r < r_min) {
+      r_min = r;
+      nearest = i;
+    }
+  }
+  if (!(r_min >= opt.min_range))
+    return "detection " + std::to_string(nearest) + " at range " + std::to_string(r_min) +
+           " m (below min_range " + std::to_string(opt.min_range) + " m): no direction";
+  const int m = planar ? 2 : 3;
+  if (static_cast<int>(n) < m)
+    return std::to_string(n) + " detections, a " + std::to_string(m) + "-D fit needs at least " +
+           std::to_string(std::max(m, opt.min_inliers));
+  return {};
+}
+
+}  // namespace
+
+std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
+                    const RadarEgoOptions& opt, Prepared& P) {
+  if (std::string bad = header_refusal(scan, radar, opt); !bad.empty()) return bad;
+  const RadarNoise& nz = radar.noise;
+  const int n = static_cast<int>(scan.points.size());
+  P.n = n;
+  P.stride = (n + kPad - 1) / kPad * kPad;
+  const Eigen::Index stride = P.stride;
+  if (P.buf.size() < kCols * stride) P.buf.resize(kCols * stride);
+  if (P.fbuf.size() < kScanCols * stride) P.fbuf.resize(kScanCols * stride);
   // Unknown noise (NaN) starts from the options' guess; estimate_radar_velocity then finds it.
   const double sd = std::isnan(nz.doppler) ? opt.doppler_sigma_start : nz.doppler;
   P.sd2 = sd * sd;
-  P.buf.resize(static_cast<Eigen::Index>(kCols) * P.n);
-  auto hx = P.col(kHx), hy = P.col(kHy), hz = P.col(kHz), dd = P.col(kD), ax = P.col(kAx),
-       ay = P.col(kAy), ex = P.col(kEx), ey = P.col(kEy), ez = P.col(kEz);
-  // A 2-D radar's hypotheses have vz = 0, so e_el^T v = 0 and its elevation noise drops out.
-  const double saz = nz.azimuth, sel = P.planar ? 0.0 : nz.elevation;
-  // Gather x, y, z (a 2-D radar measures no elevation: its points are taken in the x-y plane)
-  // into workspace columns, then everything else as vectorised column expressions.
-  auto x = P.col(kInv), y = P.col(kW), z = P.col(kQ), rxy = P.col(kMask), ir = P.col(kGxx);
-  for (int i = 0; i < P.n; ++i) {
-    const Vec3& p = scan.points[static_cast<std::size_t>(i)];
-    x[i] = p.x();
-    y[i] = p.y();
-    z[i] = P.planar ? 0.0 : p.z();
-    dd[i] = scan.doppler[static_cast<std::size_t>(i)];
+  // Gather x, y, z and d into the columns h and d (z, as measured, into e_z for now). The rows
+  // past n repeat detection 0, which flags nothing new, so that the pass below runs on whole
+  // packets; they are zeroed after it.
+  double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD), *ax = P.ptr(kAx),
+         *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz);
+  for (int i = 0; i < P.stride; ++i) {
+    const std::size_t k = i < n ? static_cast<std::size_t>(i) : 0;
+    const Vec3& p = scan.points[k];
+    hx[i] = p.x();
+    hy[i] = p.y();
+    ez[i] = p.z();
+    dd[i] = scan.doppler[k];
   }
-  rxy = (x.square() + y.square()).sqrt();
-  ir = (rxy.square() + z.square()).sqrt();  // r, for now
-  if (Eigen::Index bad; !(ir.minCoeff(&bad) >= opt.min_range))
-    return "detection " + std::to_string(bad) + " at range " + std::to_string(ir[bad]) +
-           " m (below min_range " + std::to_string(opt.min_range) + " m): no direction";
-  ir = ir.inverse();
-  hx = x * ir;
-  hy = y * ir;
-  hz = z * ir;
-  ez = rxy * ir;  // cos(el) for now; sin(el) = hz
-  // (cos az, sin az) = (x, y) / rxy; a point straight above has cos(el) = 0, so its e_az
-  // does not matter.
-  rxy = rxy.max(std::numeric_limits<double>::min()).inverse();
-  ax = -y * rxy * ez * saz;
-  ay = x * rxy * ez * saz;
-  ex = -hz * x * rxy * sel;
-  ey = -hz * y * rxy * sel;
-  ez *= sel;
-  P.col(kMask).setZero();
-  P.col(kGxx) = hx * hx;
-  P.col(kGxy) = hx * hy;
-  P.col(kGxz) = hx * hz;
-  P.col(kGyy) = hy * hy;
-  P.col(kGyz) = hy * hz;
-  P.col(kGzz) = hz * hz;
-  P.col(kGdx) = dd * hx;
-  P.col(kGdy) = dd * hy;
-  P.col(kGdz) = dd * hz;
-  P.make_float();
-  if (P.n < P.m)
-    return std::to_string(P.n) + " detections, a " + std::to_string(P.planar ? 2 : 3) +
-           "-D fit needs at least " + std::to_string(std::max(P.m, opt.min_inliers));
+  // A 2-D radar measures no elevation: its points are taken in the x-y plane. A 3-D radar is
+  // laid out as 3-D; should all its z be 0 and planar_when_flat, the elevation terms are zeroed
+  // after (its h_z already is).
+  const bool dims2 = radar.dims == 2;
+  const double saz = nz.azimuth, sel = dims2 ? 0.0 : nz.elevation;
+  // Per detection, two at a time:
+  //   r_xy = |p_xy|, r = |p|, h = p / r, (cos el, sin el) = (r_xy, z) / r, (cos az, sin az) =
+  //   (x, y) / r_xy,  a = s_az cos(el) (-sin az, cos az, 0),
+  //   e = s_el (-sin el cos az, -sin el sin az, cos el).
+  // A point straight above has cos(el) = 0, so its e_az does not matter (r_xy floored). Bad
+  // input is only flagged here (x - x is 0 exactly when x is finite, NaN otherwise);
+  // detection_refusal finds which detection it is.
+  Pk nonfinite = Pk::Zero(), z_max = Pk::Zero(), r_min = Pk::Constant(kInf);
+  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
+    const Pk x = load(hx, i), y = load(hy, i), z_measured = load(ez, i), d = load(dd, i);
+    const Pk z = dims2 ? Pk::Zero() : z_measured;
+    nonfinite += (x - x) + (y - y) + (z_measured - z_measured) + (d - d);
+    z_max = z_max.max(z_measured.abs());
+    const Pk rxy = (x.square() + y.square()).sqrt();
+    const Pk r = (rxy.square() + z.square()).sqrt();
+    r_min = r_min.min(r);
+    const Pk ir = r.inverse();
+    const Pk sin_el = z * ir, cos_el = rxy * ir;
+    const Pk irxy = rxy.max(std::numeric_limits<double>::min()).inverse();
+    store(hx, i, x * ir);
+    store(hy, i, y * ir);
+    store(hz, i, sin_el);
+    store(ax, i, -y * irxy * cos_el * saz);
+    store(ay, i, x * irxy * cos_el * saz);
+    store(ex, i, -sin_el * x * irxy * sel);
+    store(ey, i, -sin_el * y * irxy * sel);
+    store(ez, i, cos_el * sel);
+  }
+  const bool finite = (nonfinite == 0.0).all(), flat = (z_max == 0.0).all(),
+             near = !(r_min >= opt.min_range).all();
+  if (!finite || near) return detection_refusal(scan, radar, opt);
+  P.planar = solved_planar(radar, opt, flat);
+  P.m = P.planar ? 2 : 3;
+  if (n < P.m) return detection_refusal(scan, radar, opt);
+  if (P.planar && !dims2)  // hypotheses have v_z = 0: the elevation noise drops out
+    for (Col c : {kHz, kEx, kEy, kEz}) std::fill(P.ptr(c), P.ptr(c) + n, 0.0);
+  for (Col c : {kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz}) {
+    std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
+    std::copy(P.ptr(c), P.ptr(c) + P.stride, P.fptr(c));
+  }
+  std::fill(P.ptr(kMask), P.ptr(kMask) + P.stride, 0.0);
   return {};
 }
 

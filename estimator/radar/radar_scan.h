@@ -39,28 +39,28 @@ class Rng {
   std::uint64_t s_;
 };
 
-// A scan laid out column-wise (structure of arrays) so that scoring a hypothesis is one
-// vectorisable pass. Per detection: direction h, Doppler d and the azimuth / elevation unit
-// vectors scaled by their direction noise, a = cos(el) s_az e_az and e = s_el e_el. With
-// J Sigma_p J^T = cos^2(el) s_az^2 e_az e_az^T + s_el^2 e_el e_el^T (range noise moves p along
-// h and J annihilates h), the residual variance is
-//   s^2 = s_d^2 + (a^T v)^2 + (e^T v)^2.
-// kGxx..kGdz hold h h^T (6) and d h (3) per detection, contiguous, so that the normal
-// equations of a weighted fit are one matrix-vector product G^T q.
-enum Col {
-  kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz,              // the scan
-  kInv, kW, kQ, kMask,                                      // workspace: 1/s^2, w, w/s^2, mask
-  kGxx, kGxy, kGxz, kGyy, kGyz, kGzz, kGdx, kGdy, kGdz, kCols
-};
-constexpr int kG = 9;
+// A scan laid out column-wise (structure of arrays) so that scoring a hypothesis or building
+// the normal equations is one vectorisable pass. Per detection: direction h, Doppler d and the
+// azimuth / elevation unit vectors scaled by their direction noise, a = cos(el) s_az e_az and
+// e = s_el e_el. With J Sigma_p J^T = cos^2(el) s_az^2 e_az e_az^T + s_el^2 e_el e_el^T (range
+// noise moves p along h and J annihilates h), the residual variance is
+//   s^2 = s_d^2 + (a^T v)^2 + (e^T v)^2,
+// so the point-noise term of every detection is two dot products, never a 3x3 matrix.
+enum Col { kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz, kMask, kCols };
 constexpr int kScanCols = kEz + 1;  // also kept in float for the inlier tests
+// Columns are padded to a multiple of this with h = d = a = e = 0 and mask 0: such a row adds
+// exactly 0 to every sum of a fit, so the fits' packet loops need no scalar tail.
+constexpr int kPad = 8;
 
 struct Prepared {
   int n = 0;
+  int stride = 0;     // column length: n rounded up to kPad
   bool planar = false;
   int m = 3;          // minimal sample size
   double sd2 = 0.0;   // Doppler variance
-  // One allocation for every column, the workspace included: the iterations allocate nothing.
+  // Every column in one buffer, the float copies in another; sized on the first scan and only
+  // grown after (uninitialised: prepare writes every entry), so that one Prepared reused for
+  // several solves allocates once.
   ArrayXd buf;
   // The scan columns in float: the inlier tests of RANSAC and the gates run on 4 lanes
   // instead of 2 (a residual of 10 m/s in float is good to 1e-6 m/s, far below any gate).
@@ -68,22 +68,21 @@ struct Prepared {
 
   using MapA = Eigen::Map<ArrayXd>;
   using CMapA = Eigen::Map<const ArrayXd>;
-  MapA col(Col c) { return MapA(buf.data() + static_cast<Eigen::Index>(c) * n, n); }
-  CMapA col(Col c) const { return CMapA(buf.data() + static_cast<Eigen::Index>(c) * n, n); }
-  const double* ptr(Col c) const { return buf.data() + static_cast<Eigen::Index>(c) * n; }
+  MapA col(Col c) { return MapA(buf.data() + static_cast<std::ptrdiff_t>(c) * stride, n); }
+  CMapA col(Col c) const { return CMapA(ptr(c), n); }
+  double* ptr(Col c) { return buf.data() + static_cast<std::ptrdiff_t>(c) * stride; }
+  const double* ptr(Col c) const { return buf.data() + static_cast<std::ptrdiff_t>(c) * stride; }
   double at(Col c, int i) const { return ptr(c)[i]; }
-  Eigen::Map<const Eigen::MatrixXd> G() const { return {ptr(kGxx), n, kG}; }
-  const float* fptr(Col c) const { return fbuf.data() + static_cast<Eigen::Index>(c) * n; }
+  float* fptr(Col c) { return fbuf.data() + static_cast<std::ptrdiff_t>(c) * stride; }
+  const float* fptr(Col c) const { return fbuf.data() + static_cast<std::ptrdiff_t>(c) * stride; }
   // Every s_i^2 times f: the Doppler variance and the direction-noise columns.
   void scale_noise(double f) {
     sd2 *= f;
     const double g = std::sqrt(f);
-    for (Col c : {kAx, kAy, kEx, kEy, kEz}) col(c) *= g;
-    make_float();
-  }
-  // Per scan: after the double columns are filled.
-  void make_float() {
-    fbuf = buf.head(static_cast<Eigen::Index>(kScanCols) * n).cast<float>();
+    for (Col c : {kAx, kAy, kEx, kEy, kEz}) {
+      col(c) *= g;
+      Eigen::Map<Eigen::ArrayXf>(fptr(c), n) = col(c).cast<float>();
+    }
   }
 };
 
