@@ -255,21 +255,15 @@ double DopplerNoiseTracker::sigma() const {
 RadarEgoResult estimate_radar_velocity_lsq(const RadarScan& scan, const RadarCalibration& radar,
                                            const RadarEgoOptions& opt) {
   Prepared P;
-  if (std::string bad = prepare(scan, radar, opt, P); !bad.empty()) return refuse(bad);
+  if (std::string bad = prepare(scan, radar, opt, P, false); !bad.empty()) return refuse(bad);
   // Unit weights: v = -(H^T H)^-1 H^T d, cov = s_d^2 (H^T H)^-1 (one solve: no s_i, no loss).
-  const double sd2 = P.sd2;
-  P.sd2 = 1.0;
-  for (Col c : {kAx, kAy, kEx, kEy, kEz}) P.col(c).setZero();
-  P.col(kMask).setOnes();
-  Vec3 v = Vec3::Zero();
-  double cond = kInf;
   Fit fit;
-  bool converged = false;
-  if (!iterate_fit(P, v, RadarLoss::kNone, 1.0, 1, opt.max_condition, cond, converged) ||
-      !final_fit(P, v, RadarLoss::kNone, 1.0, opt.max_condition, fit))
-    return refuse(cond_refusal(std::max(cond, fit.cond), opt));
+  if (!plain_fit(P, opt.max_condition, fit)) return refuse(cond_refusal(fit.cond, opt));
+  const double sd2 = P.sd2;
   fit.cov *= sd2;
   fit.chi2 /= sd2;
+  P.sd2 = 1.0;
+  P.col(kMask).setOnes();  // every detection is used
   RadarEgoResult res;
   finish(P, fit, opt, res);
   return res;

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <utility>
 
@@ -59,8 +60,18 @@ Residual<float, kPlanar> fast_residual(const Prepared& P, const Vec3& v) {
 constexpr int kLanes = 8;
 constexpr std::ptrdiff_t kBlock = 64;
 
+// The hot loops (inlier counts, gates, the fits' sums) also built for AVX2, picked at load time
+// on CPUs that have it: twice the lanes a register. AVX2 alone, not FMA: the same operations, so
+// the same roundings and the same inlier sets as the baseline x86-64 build.
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__ELF__) && !defined(__SANITIZE_ADDRESS__) && \
+    (!defined(__clang__) || __clang_major__ >= 14)
+#define TWIST_WIDE_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define TWIST_WIDE_CLONES
+#endif
+
 template <bool kPlanar>
-int count_inliers_impl(const Prepared& P, const Vec3& v, double k2, int bound) {
+TWIST_WIDE_CLONES int count_inliers_impl(const Prepared& P, const Vec3& v, double k2, int bound) {
   const auto R = fast_residual<kPlanar>(P, v);
   const float fk2 = static_cast<float>(k2);
   const std::ptrdiff_t n = P.n;
@@ -79,7 +90,7 @@ int count_inliers_impl(const Prepared& P, const Vec3& v, double k2, int bound) {
 }
 
 template <bool kPlanar>
-int gate_impl(Prepared& P, const Vec3& v, double k2) {
+TWIST_WIDE_CLONES int gate_impl(Prepared& P, const Vec3& v, double k2) {
   const auto R = fast_residual<kPlanar>(P, v);
   const float fk2 = static_cast<float>(k2);
   double* mask = P.ptr(kMask);  // doubles: cannot alias the float columns
@@ -180,54 +191,70 @@ inline void store(double* p, std::ptrdiff_t i, const Pk& x) { Eigen::Map<Pk>(p +
 //   problems),  q = w / s^2,
 //   A = sum q h h^T,  b = -sum q d h;  when kFinal also B = sum w q h h^T and chi2 = sum mask u^2.
 // Each sum is kept per lane and added at the end (exact up to the order of the additions).
+// Four rows at a time as a GCC / Clang vector: two SSE2 registers in the baseline build, one AVX
+// register in the AVX2 clone. The helpers are inlined, so the vector ABI never crosses a call.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+typedef double D4 __attribute__((vector_size(4 * sizeof(double))));
+constexpr int kD4 = 4;
+inline D4 load4(const double* p) {
+  D4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline double sum4(const D4& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
 template <bool kPlanar, RadarLoss kLoss, bool kFinal>
-Sums accumulate_rows(const Prepared& P, const Vec3& v, double c) {
+TWIST_WIDE_CLONES Sums accumulate_rows(const Prepared& P, const Vec3& v, double c) {
   const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD),
                *ax = P.ptr(kAx), *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy),
                *ez = P.ptr(kEz), *mk = P.ptr(kMask);
   const double vx = v.x(), vy = v.y(), vz = v.z(), sd2 = P.sd2, c2 = c * c;
   const double c2_knee = c2 * (1.0 - 1e-12);
   // A: xx xy xz yy yz zz, then b: x y z; B: xx xy xz yy yz zz.
-  Pk a_xx = Pk::Zero(), a_xy = Pk::Zero(), a_xz = Pk::Zero(), a_yy = Pk::Zero(),
-     a_yz = Pk::Zero(), a_zz = Pk::Zero(), b_x = Pk::Zero(), b_y = Pk::Zero(), b_z = Pk::Zero();
-  Pk B_xx = Pk::Zero(), B_xy = Pk::Zero(), B_xz = Pk::Zero(), B_yy = Pk::Zero(),
-     B_yz = Pk::Zero(), B_zz = Pk::Zero(), chi2 = Pk::Zero();
-  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
-    const Pk x = load(hx, i), y = load(hy, i), d = load(dd, i);
-    const Pk an = load(ax, i) * vx + load(ay, i) * vy;
-    Pk s2 = sd2 + an.square();
-    Pk r = d + x * vx + y * vy;
-    Pk z = Pk::Zero();
+  D4 a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
+  D4 B_xx{}, B_xy{}, B_xz{}, B_yy{}, B_yz{}, B_zz{}, chi2{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
+    const D4 x = load4(hx + i), y = load4(hy + i), d = load4(dd + i);
+    const D4 an = load4(ax + i) * vx + load4(ay + i) * vy;
+    D4 s2 = sd2 + an * an;
+    D4 r = d + x * vx + y * vy;
+    D4 z{};
     if constexpr (!kPlanar) {
-      z = load(hz, i);
-      const Pk en = load(ex, i) * vx + load(ey, i) * vy + load(ez, i) * vz;
-      s2 += en.square();
+      z = load4(hz + i);
+      const D4 en = load4(ex + i) * vx + load4(ey + i) * vy + load4(ez + i) * vz;
+      s2 += en * en;
       r += z * vz;
     }
-    const Pk inv = s2.inverse();
-    const Pk u2 = r.square() * inv;
-    Pk w = load(mk, i);
+    const D4 inv = 1.0 / s2;
+    const D4 u2 = r * r * inv;
+    D4 w = load4(mk + i);
     // Huber: w = min(1, c / |u|) (u = 0: min(inf, 1)), which is exactly 1 wherever u^2 is below
     // c^2 (1 - 1e-12); most rows are, and skip the square root and the division.
-    if constexpr (kLoss == RadarLoss::kHuber)
-      if ((w * u2 >= c2_knee).any()) w *= (c / u2.sqrt()).min(1.0);
+    if constexpr (kLoss == RadarLoss::kHuber) {
+      const D4 t = w * u2;
+      if (t[0] >= c2_knee || t[1] >= c2_knee || t[2] >= c2_knee || t[3] >= c2_knee)
+        for (int j = 0; j < kD4; ++j) w[j] *= std::min(c / std::sqrt(u2[j]), 1.0);
+    }
     if constexpr (kLoss == RadarLoss::kCauchy) w /= 1.0 + u2 / c2;
-    const Pk q = w * inv;
-    const Pk qx = q * x, qy = q * y;
+    const D4 q = w * inv;
+    const D4 qx = q * x, qy = q * y;
     a_xx += qx * x;
     a_xy += qx * y;
     a_yy += qy * y;
     b_x += qx * d;
     b_y += qy * d;
     if constexpr (!kPlanar) {
-      const Pk qz = q * z;
+      const D4 qz = q * z;
       a_xz += qx * z;
       a_yz += qy * z;
       a_zz += qz * z;
       b_z += qz * d;
     }
     if constexpr (kFinal) {
-      const Pk wq = w * q, wqx = wq * x, wqy = wq * y;
+      const D4 wq = w * q, wqx = wq * x, wqy = wq * y;
       B_xx += wqx * x;
       B_xy += wqx * y;
       B_yy += wqy * y;
@@ -236,20 +263,23 @@ Sums accumulate_rows(const Prepared& P, const Vec3& v, double c) {
         B_yz += wqy * z;
         B_zz += wq * z * z;
       }
-      chi2 += load(mk, i) * u2;
+      chi2 += load4(mk + i) * u2;
     }
   }
   Sums S;
-  S.A << a_xx.sum(), a_xy.sum(), a_xz.sum(), a_xy.sum(), a_yy.sum(), a_yz.sum(), a_xz.sum(),
-      a_yz.sum(), a_zz.sum();
-  S.b << -b_x.sum(), -b_y.sum(), -b_z.sum();
+  S.A << sum4(a_xx), sum4(a_xy), sum4(a_xz), sum4(a_xy), sum4(a_yy), sum4(a_yz), sum4(a_xz),
+      sum4(a_yz), sum4(a_zz);
+  S.b << -sum4(b_x), -sum4(b_y), -sum4(b_z);
   if constexpr (kFinal) {
-    S.B << B_xx.sum(), B_xy.sum(), B_xz.sum(), B_xy.sum(), B_yy.sum(), B_yz.sum(), B_xz.sum(),
-        B_yz.sum(), B_zz.sum();
-    S.chi2 = chi2.sum();
+    S.B << sum4(B_xx), sum4(B_xy), sum4(B_xz), sum4(B_xy), sum4(B_yy), sum4(B_yz), sum4(B_xz),
+        sum4(B_yz), sum4(B_zz);
+    S.chi2 = sum4(chi2);
   }
   return S;
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 template <bool kPlanar, bool kFinal>
 Sums accumulate_loss(const Prepared& P, const Vec3& v, RadarLoss loss, double c) {
@@ -303,6 +333,40 @@ bool final_fit(Prepared& P, const Vec3& v, RadarLoss loss, double c, double max_
   return true;
 }
 
+// Unweighted least squares on every row: A = sum h h^T, b = -sum d h, v = A^-1 b, cov = A^-1,
+// chi2 = sum (d + h^T v)^2.
+bool plain_fit(const Prepared& P, double max_cond, Fit& fit) {
+  const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD);
+  Pk a_xx = Pk::Zero(), a_xy = Pk::Zero(), a_xz = Pk::Zero(), a_yy = Pk::Zero(),
+     a_yz = Pk::Zero(), a_zz = Pk::Zero(), b_x = Pk::Zero(), b_y = Pk::Zero(), b_z = Pk::Zero();
+  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
+    const Pk x = load(hx, i), y = load(hy, i), z = load(hz, i), d = load(dd, i);
+    a_xx += x * x;
+    a_xy += x * y;
+    a_xz += x * z;
+    a_yy += y * y;
+    a_yz += y * z;
+    a_zz += z * z;
+    b_x += x * d;
+    b_y += y * d;
+    b_z += z * d;
+  }
+  Mat3 A;
+  A << a_xx.sum(), a_xy.sum(), a_xz.sum(), a_xy.sum(), a_yy.sum(), a_yz.sum(), a_xz.sum(),
+      a_yz.sum(), a_zz.sum();
+  fit.cond = condition(A, P.planar);
+  if (!(fit.cond <= max_cond)) return false;
+  fit.info = A;
+  fit.cov = inverse_block(A, P.planar);
+  fit.v = -(fit.cov * Vec3(b_x.sum(), b_y.sum(), b_z.sum()));
+  const double vx = fit.v.x(), vy = fit.v.y(), vz = fit.v.z();
+  Pk chi2 = Pk::Zero();
+  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime)
+    chi2 += (load(dd, i) + load(hx, i) * vx + load(hy, i) * vy + load(hz, i) * vz).square();
+  fit.chi2 = chi2.sum();
+  return true;
+}
+
 // Chi-square quantile for 2 or 3 degrees of freedom, by bisection on the closed-form CDF.
 double chi2_quantile(int dof, double p) {
   auto cdf = [dof](double x) {
@@ -339,7 +403,9 @@ void finish(const Prepared& P, const Fit& fit, const RadarEgoOptions& opt, Radar
   res.chi2 = fit.chi2;
   res.num_inliers = static_cast<int>(mask.sum());
   res.inlier.resize(static_cast<std::size_t>(P.n));
-  for (int i = 0; i < P.n; ++i) res.inlier[static_cast<std::size_t>(i)] = mask[i] > 0.5 ? 1 : 0;
+  const double* m = P.ptr(kMask);
+  std::uint8_t* out = res.inlier.data();
+  for (int i = 0; i < P.n; ++i) out[i] = m[i] != 0.0;
   res.vz_observable = !P.planar;
   res.doppler_sigma = std::sqrt(P.sd2);
   // sqrt(chi2 / dof): the RMS of the normalised inlier residuals. Not a median: the ARS408
@@ -437,7 +503,7 @@ std::string detection_refusal(const RadarScan& scan, const RadarCalibration& rad
 }  // namespace
 
 std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
-                    const RadarEgoOptions& opt, Prepared& P) {
+                    const RadarEgoOptions& opt, Prepared& P, bool noise_columns) {
   if (std::string bad = header_refusal(scan, radar, opt); !bad.empty()) return bad;
   const RadarNoise& nz = radar.noise;
   const int n = static_cast<int>(scan.points.size());
@@ -445,7 +511,7 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
   P.stride = (n + kPad - 1) / kPad * kPad;
   const Eigen::Index stride = P.stride;
   if (P.buf.size() < kCols * stride) P.buf.resize(kCols * stride);
-  if (P.fbuf.size() < kScanCols * stride) P.fbuf.resize(kScanCols * stride);
+  if (noise_columns && P.fbuf.size() < kScanCols * stride) P.fbuf.resize(kScanCols * stride);
   // Unknown noise (NaN) starts from the options' guess; estimate_radar_velocity then finds it.
   const double sd = std::isnan(nz.doppler) ? opt.doppler_sigma_start : nz.doppler;
   P.sd2 = sd * sd;
@@ -454,13 +520,14 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
   // packets; they are zeroed after it.
   double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD), *ax = P.ptr(kAx),
          *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz);
+  const Vec3* points = scan.points.data();
+  const double* doppler = scan.doppler.data();
   for (int i = 0; i < P.stride; ++i) {
-    const std::size_t k = i < n ? static_cast<std::size_t>(i) : 0;
-    const Vec3& p = scan.points[k];
-    hx[i] = p.x();
-    hy[i] = p.y();
-    ez[i] = p.z();
-    dd[i] = scan.doppler[k];
+    const int k = i < n ? i : 0;
+    hx[i] = points[k].x();
+    hy[i] = points[k].y();
+    ez[i] = points[k].z();
+    dd[i] = doppler[k];
   }
   // A 2-D radar measures no elevation: its points are taken in the x-y plane. A 3-D radar is
   // laid out as 3-D; should all its z be 0 and planar_when_flat, the elevation terms are zeroed
@@ -489,6 +556,7 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
     store(hx, i, x * ir);
     store(hy, i, y * ir);
     store(hz, i, sin_el);
+    if (!noise_columns) continue;
     store(ax, i, -y * irxy * cos_el * saz);
     store(ay, i, x * irxy * cos_el * saz);
     store(ex, i, -sin_el * x * irxy * sel);
@@ -503,6 +571,10 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
   if (n < P.m) return detection_refusal(scan, radar, opt);
   if (P.planar && !dims2)  // hypotheses have v_z = 0: the elevation noise drops out
     for (Col c : {kHz, kEx, kEy, kEz}) std::fill(P.ptr(c), P.ptr(c) + n, 0.0);
+  if (!noise_columns) {
+    for (Col c : {kHx, kHy, kHz, kD}) std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
+    return {};
+  }
   for (Col c : {kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz}) {
     std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
     std::copy(P.ptr(c), P.ptr(c) + P.stride, P.fptr(c));

@@ -118,8 +118,12 @@ void finish(const Prepared& P, const Fit& fit, const RadarEgoOptions& opt, Radar
 // Why too few inliers refuse the scan (empty when enough).
 std::string count_refusal(int inliers, int n, const RadarEgoOptions& opt);
 std::string cond_refusal(double cond, const RadarEgoOptions& opt);
-// Checks the scan and fills P; the refusal (empty when usable).
+// Checks the scan and fills P; the refusal (empty when usable). Without noise_columns only h,
+// d are laid out (the a / e columns and the float copies are left unset): enough for plain_fit.
 std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
-                    const RadarEgoOptions& opt, Prepared& P);
+                    const RadarEgoOptions& opt, Prepared& P, bool noise_columns = true);
+// Unweighted least squares on every detection (v = -(H^T H)^-1 H^T d, cov = (H^T H)^-1,
+// chi2 = |H v + d|^2); false (fit.cond) when H^T H is ill-conditioned.
+bool plain_fit(const Prepared& P, double max_cond, Fit& fit);
 
 }  // namespace twist::est::detail
