@@ -500,47 +500,23 @@ std::string detection_refusal(const RadarScan& scan, const RadarCalibration& rad
   return {};
 }
 
-}  // namespace
+struct RowFlags {
+  bool finite;   // every coordinate and Doppler finite
+  bool flat;     // every z == 0
+  double r_min;  // the smallest range
+};
 
-std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
-                    const RadarEgoOptions& opt, Prepared& P, bool noise_columns) {
-  if (std::string bad = header_refusal(scan, radar, opt); !bad.empty()) return bad;
-  const RadarNoise& nz = radar.noise;
-  const int n = static_cast<int>(scan.points.size());
-  P.n = n;
-  P.stride = (n + kPad - 1) / kPad * kPad;
-  const Eigen::Index stride = P.stride;
-  if (P.buf.size() < kCols * stride) P.buf.resize(kCols * stride);
-  if (noise_columns && P.fbuf.size() < kScanCols * stride) P.fbuf.resize(kScanCols * stride);
-  // Unknown noise (NaN) starts from the options' guess; estimate_radar_velocity then finds it.
-  const double sd = std::isnan(nz.doppler) ? opt.doppler_sigma_start : nz.doppler;
-  P.sd2 = sd * sd;
-  // Gather x, y, z and d into the columns h and d (z, as measured, into e_z for now). The rows
-  // past n repeat detection 0, which flags nothing new, so that the pass below runs on whole
-  // packets; they are zeroed after it.
+// The columns of every row (n rounded up to kPad), two rows at a time:
+//   r_xy = |p_xy|, r = |p|, h = p / r, (cos el, sin el) = (r_xy, z) / r, (cos az, sin az) =
+//   (x, y) / r_xy,  a = s_az cos(el) (-sin az, cos az, 0),
+//   e = s_el (-sin el cos az, -sin el sin az, cos el).
+// A point straight above has cos(el) = 0, so its e_az does not matter (r_xy floored). Bad
+// input is only flagged here (x - x is 0 exactly when x is finite, NaN otherwise);
+// detection_refusal finds which detection it is.
+TWIST_WIDE_CLONES RowFlags lay_out_rows(Prepared& P, bool dims2, double saz, double sel,
+                                        bool noise_columns) {
   double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD), *ax = P.ptr(kAx),
          *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz);
-  const Vec3* points = scan.points.data();
-  const double* doppler = scan.doppler.data();
-  for (int i = 0; i < P.stride; ++i) {
-    const int k = i < n ? i : 0;
-    hx[i] = points[k].x();
-    hy[i] = points[k].y();
-    ez[i] = points[k].z();
-    dd[i] = doppler[k];
-  }
-  // A 2-D radar measures no elevation: its points are taken in the x-y plane. A 3-D radar is
-  // laid out as 3-D; should all its z be 0 and planar_when_flat, the elevation terms are zeroed
-  // after (its h_z already is).
-  const bool dims2 = radar.dims == 2;
-  const double saz = nz.azimuth, sel = dims2 ? 0.0 : nz.elevation;
-  // Per detection, two at a time:
-  //   r_xy = |p_xy|, r = |p|, h = p / r, (cos el, sin el) = (r_xy, z) / r, (cos az, sin az) =
-  //   (x, y) / r_xy,  a = s_az cos(el) (-sin az, cos az, 0),
-  //   e = s_el (-sin el cos az, -sin el sin az, cos el).
-  // A point straight above has cos(el) = 0, so its e_az does not matter (r_xy floored). Bad
-  // input is only flagged here (x - x is 0 exactly when x is finite, NaN otherwise);
-  // detection_refusal finds which detection it is.
   Pk nonfinite = Pk::Zero(), z_max = Pk::Zero(), r_min = Pk::Constant(kInf);
   for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
     const Pk x = load(hx, i), y = load(hy, i), z_measured = load(ez, i), d = load(dd, i);
@@ -563,8 +539,51 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
     store(ey, i, -sin_el * y * irxy * sel);
     store(ez, i, cos_el * sel);
   }
-  const bool finite = (nonfinite == 0.0).all(), flat = (z_max == 0.0).all(),
-             near = !(r_min >= opt.min_range).all();
+  return {(nonfinite == 0.0).all(), (z_max == 0.0).all(), r_min.minCoeff()};
+}
+
+TWIST_WIDE_CLONES void copy_to_float(Prepared& P) {
+  const double* from = P.ptr(kHx);
+  float* to = P.fptr(kHx);
+  for (std::ptrdiff_t i = 0; i < kScanCols * static_cast<std::ptrdiff_t>(P.stride); ++i)
+    to[i] = static_cast<float>(from[i]);
+}
+
+}  // namespace
+
+std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
+                    const RadarEgoOptions& opt, Prepared& P, bool noise_columns) {
+  if (std::string bad = header_refusal(scan, radar, opt); !bad.empty()) return bad;
+  const RadarNoise& nz = radar.noise;
+  const int n = static_cast<int>(scan.points.size());
+  P.n = n;
+  P.stride = (n + kPad - 1) / kPad * kPad;
+  const Eigen::Index stride = P.stride;
+  if (P.buf.size() < kCols * stride) P.buf.resize(kCols * stride);
+  if (noise_columns && P.fbuf.size() < kScanCols * stride) P.fbuf.resize(kScanCols * stride);
+  // Unknown noise (NaN) starts from the options' guess; estimate_radar_velocity then finds it.
+  const double sd = std::isnan(nz.doppler) ? opt.doppler_sigma_start : nz.doppler;
+  P.sd2 = sd * sd;
+  // Gather x, y, z and d into the columns h and d (z, as measured, into e_z for now). The rows
+  // past n repeat detection 0, which flags nothing new, so that the pass below runs on whole
+  // packets; they are zeroed after it.
+  double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *dd = P.ptr(kD), *ez = P.ptr(kEz);
+  const Vec3* points = scan.points.data();
+  const double* doppler = scan.doppler.data();
+  for (int i = 0; i < P.stride; ++i) {
+    const int k = i < n ? i : 0;
+    hx[i] = points[k].x();
+    hy[i] = points[k].y();
+    ez[i] = points[k].z();
+    dd[i] = doppler[k];
+  }
+  // A 2-D radar measures no elevation: its points are taken in the x-y plane. A 3-D radar is
+  // laid out as 3-D; should all its z be 0 and planar_when_flat, the elevation terms are zeroed
+  // after (its h_z already is).
+  const bool dims2 = radar.dims == 2;
+  const double saz = nz.azimuth, sel = dims2 ? 0.0 : nz.elevation;
+  const RowFlags flags = lay_out_rows(P, dims2, saz, sel, noise_columns);
+  const bool finite = flags.finite, flat = flags.flat, near = !(flags.r_min >= opt.min_range);
   if (!finite || near) return detection_refusal(scan, radar, opt);
   P.planar = solved_planar(radar, opt, flat);
   P.m = P.planar ? 2 : 3;
@@ -575,10 +594,9 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
     for (Col c : {kHx, kHy, kHz, kD}) std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
     return {};
   }
-  for (Col c : {kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz}) {
+  for (Col c : {kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz})
     std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
-    std::copy(P.ptr(c), P.ptr(c) + P.stride, P.fptr(c));
-  }
+  copy_to_float(P);
   std::fill(P.ptr(kMask), P.ptr(kMask) + P.stride, 0.0);
   return {};
 }
