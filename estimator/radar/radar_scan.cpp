@@ -192,9 +192,9 @@ inline void store(double* p, std::ptrdiff_t i, const Pk& x) { Eigen::Map<Pk>(p +
 //   A = sum q h h^T,  b = -sum q d h;  when kFinal also B = sum w q h h^T and chi2 = sum mask u^2.
 // Each sum is kept per lane and added at the end (exact up to the order of the additions).
 // Four rows at a time as a GCC / Clang vector: two SSE2 registers in the baseline build, one AVX
-// register in the AVX2 clone. The helpers are inlined, so the vector ABI never crosses a call.
+// register in the AVX2 clone. The helpers are inlined, so the vector ABI that GCC warns about
+// (-Wpsabi) never crosses a call.
 #if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 typedef double D4 __attribute__((vector_size(4 * sizeof(double))));
@@ -277,9 +277,6 @@ TWIST_WIDE_CLONES Sums accumulate_rows(const Prepared& P, const Vec3& v, double 
   }
   return S;
 }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 template <bool kPlanar, bool kFinal>
 Sums accumulate_loss(const Prepared& P, const Vec3& v, RadarLoss loss, double c) {
@@ -335,12 +332,18 @@ bool final_fit(Prepared& P, const Vec3& v, RadarLoss loss, double c, double max_
 
 // Unweighted least squares on every row: A = sum h h^T, b = -sum d h, v = A^-1 b, cov = A^-1,
 // chi2 = sum (d + h^T v)^2.
-bool plain_fit(const Prepared& P, double max_cond, Fit& fit) {
+namespace {
+
+struct PlainSums {
+  Mat3 A;
+  Vec3 b;
+};
+
+TWIST_WIDE_CLONES PlainSums plain_sums(const Prepared& P) {
   const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD);
-  Pk a_xx = Pk::Zero(), a_xy = Pk::Zero(), a_xz = Pk::Zero(), a_yy = Pk::Zero(),
-     a_yz = Pk::Zero(), a_zz = Pk::Zero(), b_x = Pk::Zero(), b_y = Pk::Zero(), b_z = Pk::Zero();
-  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
-    const Pk x = load(hx, i), y = load(hy, i), z = load(hz, i), d = load(dd, i);
+  D4 a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
+    const D4 x = load4(hx + i), y = load4(hy + i), z = load4(hz + i), d = load4(dd + i);
     a_xx += x * x;
     a_xy += x * y;
     a_xz += x * z;
@@ -351,19 +354,34 @@ bool plain_fit(const Prepared& P, double max_cond, Fit& fit) {
     b_y += y * d;
     b_z += z * d;
   }
-  Mat3 A;
-  A << a_xx.sum(), a_xy.sum(), a_xz.sum(), a_xy.sum(), a_yy.sum(), a_yz.sum(), a_xz.sum(),
-      a_yz.sum(), a_zz.sum();
-  fit.cond = condition(A, P.planar);
+  PlainSums S;
+  S.A << sum4(a_xx), sum4(a_xy), sum4(a_xz), sum4(a_xy), sum4(a_yy), sum4(a_yz), sum4(a_xz),
+      sum4(a_yz), sum4(a_zz);
+  S.b << -sum4(b_x), -sum4(b_y), -sum4(b_z);
+  return S;
+}
+
+TWIST_WIDE_CLONES double plain_chi2(const Prepared& P, const Vec3& v) {
+  const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD);
+  const double vx = v.x(), vy = v.y(), vz = v.z();
+  D4 chi2{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
+    const D4 r = load4(dd + i) + load4(hx + i) * vx + load4(hy + i) * vy + load4(hz + i) * vz;
+    chi2 += r * r;
+  }
+  return sum4(chi2);
+}
+
+}  // namespace
+
+bool plain_fit(const Prepared& P, double max_cond, Fit& fit) {
+  const PlainSums S = plain_sums(P);
+  fit.cond = condition(S.A, P.planar);
   if (!(fit.cond <= max_cond)) return false;
-  fit.info = A;
-  fit.cov = inverse_block(A, P.planar);
-  fit.v = -(fit.cov * Vec3(b_x.sum(), b_y.sum(), b_z.sum()));
-  const double vx = fit.v.x(), vy = fit.v.y(), vz = fit.v.z();
-  Pk chi2 = Pk::Zero();
-  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime)
-    chi2 += (load(dd, i) + load(hx, i) * vx + load(hy, i) * vy + load(hz, i) * vz).square();
-  fit.chi2 = chi2.sum();
+  fit.info = S.A;
+  fit.cov = inverse_block(S.A, P.planar);
+  fit.v = fit.cov * S.b;
+  fit.chi2 = plain_chi2(P, fit.v);
   return true;
 }
 
@@ -386,6 +404,12 @@ int fit_dof(const Prepared& P, const Fit&) {
   return static_cast<int>(P.col(kMask).sum()) - P.m;
 }
 
+namespace {
+TWIST_WIDE_CLONES void mask_bytes(const double* mask, int n, std::uint8_t* out) {
+  for (int i = 0; i < n; ++i) out[i] = static_cast<std::uint8_t>(mask[i]);  // 0 or 1
+}
+}  // namespace
+
 RadarEgoResult refuse(std::string reason, int iterations) {
   RadarEgoResult r;
   r.ok = false;
@@ -403,9 +427,7 @@ void finish(const Prepared& P, const Fit& fit, const RadarEgoOptions& opt, Radar
   res.chi2 = fit.chi2;
   res.num_inliers = static_cast<int>(mask.sum());
   res.inlier.resize(static_cast<std::size_t>(P.n));
-  const double* m = P.ptr(kMask);
-  std::uint8_t* out = res.inlier.data();
-  for (int i = 0; i < P.n; ++i) out[i] = m[i] != 0.0;
+  mask_bytes(P.ptr(kMask), P.n, res.inlier.data());
   res.vz_observable = !P.planar;
   res.doppler_sigma = std::sqrt(P.sd2);
   // sqrt(chi2 / dof): the RMS of the normalised inlier residuals. Not a median: the ARS408
@@ -513,10 +535,12 @@ struct RowFlags {
 // A point straight above has cos(el) = 0, so its e_az does not matter (r_xy floored). Bad
 // input is only flagged here (x - x is 0 exactly when x is finite, NaN otherwise);
 // detection_refusal finds which detection it is.
-TWIST_WIDE_CLONES RowFlags lay_out_rows(Prepared& P, bool dims2, double saz, double sel,
-                                        bool noise_columns) {
+// kNoise: also a, e and the mask (cleared).
+template <bool kNoise>
+TWIST_WIDE_CLONES RowFlags lay_out_rows(Prepared& P, bool dims2, double saz, double sel) {
   double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD), *ax = P.ptr(kAx),
-         *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz);
+         *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz),
+         *mk = P.ptr(kMask);
   Pk nonfinite = Pk::Zero(), z_max = Pk::Zero(), r_min = Pk::Constant(kInf);
   for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
     const Pk x = load(hx, i), y = load(hy, i), z_measured = load(ez, i), d = load(dd, i);
@@ -528,11 +552,12 @@ TWIST_WIDE_CLONES RowFlags lay_out_rows(Prepared& P, bool dims2, double saz, dou
     r_min = r_min.min(r);
     const Pk ir = r.inverse();
     const Pk sin_el = z * ir, cos_el = rxy * ir;
-    const Pk irxy = rxy.max(std::numeric_limits<double>::min()).inverse();
     store(hx, i, x * ir);
     store(hy, i, y * ir);
     store(hz, i, sin_el);
-    if (!noise_columns) continue;
+    if constexpr (!kNoise) continue;
+    const Pk irxy = rxy.max(std::numeric_limits<double>::min()).inverse();
+    store(mk, i, Pk::Zero());
     store(ax, i, -y * irxy * cos_el * saz);
     store(ay, i, x * irxy * cos_el * saz);
     store(ex, i, -sin_el * x * irxy * sel);
@@ -570,19 +595,25 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
   double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *dd = P.ptr(kD), *ez = P.ptr(kEz);
   const Vec3* points = scan.points.data();
   const double* doppler = scan.doppler.data();
-  for (int i = 0; i < P.stride; ++i) {
-    const int k = i < n ? i : 0;
-    hx[i] = points[k].x();
-    hy[i] = points[k].y();
-    ez[i] = points[k].z();
-    dd[i] = doppler[k];
+  for (int i = 0; i < n; ++i) {
+    hx[i] = points[i].x();
+    hy[i] = points[i].y();
+    ez[i] = points[i].z();
+    dd[i] = doppler[i];
+  }
+  for (int i = n; i < P.stride; ++i) {
+    hx[i] = hx[0];
+    hy[i] = hy[0];
+    ez[i] = ez[0];
+    dd[i] = dd[0];
   }
   // A 2-D radar measures no elevation: its points are taken in the x-y plane. A 3-D radar is
   // laid out as 3-D; should all its z be 0 and planar_when_flat, the elevation terms are zeroed
   // after (its h_z already is).
   const bool dims2 = radar.dims == 2;
   const double saz = nz.azimuth, sel = dims2 ? 0.0 : nz.elevation;
-  const RowFlags flags = lay_out_rows(P, dims2, saz, sel, noise_columns);
+  const RowFlags flags = noise_columns ? lay_out_rows<true>(P, dims2, saz, sel)
+                                       : lay_out_rows<false>(P, dims2, saz, sel);
   const bool finite = flags.finite, flat = flags.flat, near = !(flags.r_min >= opt.min_range);
   if (!finite || near) return detection_refusal(scan, radar, opt);
   P.planar = solved_planar(radar, opt, flat);
@@ -597,7 +628,6 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
   for (Col c : {kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz})
     std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
   copy_to_float(P);
-  std::fill(P.ptr(kMask), P.ptr(kMask) + P.stride, 0.0);
   return {};
 }
 
