@@ -63,8 +63,10 @@ constexpr std::ptrdiff_t kBlock = 64;
 // The hot loops (inlier counts, gates, the fits' sums) also built for AVX2, picked at load time
 // on CPUs that have it: twice the lanes a register. AVX2 alone, not FMA: the same operations, so
 // the same roundings and the same inlier sets as the baseline x86-64 build.
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__ELF__) && !defined(__SANITIZE_ADDRESS__) && \
-    (!defined(__clang__) || __clang_major__ >= 14)
+// GCC only (Clang does not clone templates), and not under AddressSanitizer (its runtime is not
+// up yet when the loader resolves the clones).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
+    !defined(__SANITIZE_ADDRESS__)
 #define TWIST_WIDE_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define TWIST_WIDE_CLONES
@@ -194,7 +196,7 @@ inline void store(double* p, std::ptrdiff_t i, const Pk& x) { Eigen::Map<Pk>(p +
 // Four rows at a time as a GCC / Clang vector: two SSE2 registers in the baseline build, one AVX
 // register in the AVX2 clone. The helpers are inlined, so the vector ABI that GCC warns about
 // (-Wpsabi) never crosses a call.
-#if defined(__GNUC__) && !defined(__clang__)
+#if defined(__GNUC__)  // Clang too
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
 typedef double D4 __attribute__((vector_size(4 * sizeof(double))));
