@@ -15,6 +15,10 @@ twist_module(NAME twist_io       DIR ${CMAKE_CURRENT_SOURCE_DIR}/io       DEPS t
              EXCLUDE options.cpp)
 # radar front-end: ego-velocity from Doppler scans (DESIGN 2.1)
 twist_module(NAME twist_radar    DIR ${CMAKE_CURRENT_SOURCE_DIR}/radar    DEPS twist_core twist_options)
+# Its row passes read no errno: without it GCC and Clang vectorise their square roots.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/radar/radar_scan.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+endif()
 # event front-end: SAE, normal flow, angular velocity (DESIGN 2.2)
 twist_module(NAME twist_events   DIR ${CMAKE_CURRENT_SOURCE_DIR}/events   DEPS twist_core twist_options)
 # back-end: B-splines and the fixed-lag smoother (DESIGN 2.3)

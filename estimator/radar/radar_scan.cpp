@@ -206,7 +206,14 @@ inline D4 load4(const double* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
+inline void store4(double* p, const D4& v) { std::memcpy(p, &v, sizeof v); }
 inline double sum4(const D4& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+// Lane by lane; vectorised as one instruction (radar_scan.cpp is built without errno from sqrt).
+inline D4 sqrt4(const D4& x) {
+  D4 r;
+  for (int j = 0; j < kD4; ++j) r[j] = std::sqrt(x[j]);
+  return r;
+}
 
 template <bool kPlanar, RadarLoss kLoss, bool kFinal>
 TWIST_WIDE_CLONES Sums accumulate_rows(const Prepared& P, const Vec3& v, double c) {
@@ -530,7 +537,7 @@ struct RowFlags {
   double r_min;  // the smallest range
 };
 
-// The columns of every row (n rounded up to kPad), two rows at a time:
+// The columns of every row (n rounded up to kPad), four rows at a time:
 //   r_xy = |p_xy|, r = |p|, h = p / r, (cos el, sin el) = (r_xy, z) / r, (cos az, sin az) =
 //   (x, y) / r_xy,  a = s_az cos(el) (-sin az, cos az, 0),
 //   e = s_el (-sin el cos az, -sin el sin az, cos el).
@@ -543,30 +550,41 @@ TWIST_WIDE_CLONES RowFlags lay_out_rows(Prepared& P, bool dims2, double saz, dou
   double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD), *ax = P.ptr(kAx),
          *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz),
          *mk = P.ptr(kMask);
-  Pk nonfinite = Pk::Zero(), z_max = Pk::Zero(), r_min = Pk::Constant(kInf);
-  for (std::ptrdiff_t i = 0; i < P.stride; i += Pk::SizeAtCompileTime) {
-    const Pk x = load(hx, i), y = load(hy, i), z_measured = load(ez, i), d = load(dd, i);
-    const Pk z = dims2 ? Pk::Zero() : z_measured;
+  const double tiny = std::numeric_limits<double>::min();
+  D4 nonfinite{}, z_max{}, r_min = D4{} + kInf;
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
+    const D4 x = load4(hx + i), y = load4(hy + i), z_measured = load4(ez + i), d = load4(dd + i);
+    const D4 z = dims2 ? D4{} : z_measured;
     nonfinite += (x - x) + (y - y) + (z_measured - z_measured) + (d - d);
-    z_max = z_max.max(z_measured.abs());
-    const Pk rxy = (x.square() + y.square()).sqrt();
-    const Pk r = (rxy.square() + z.square()).sqrt();
-    r_min = r_min.min(r);
-    const Pk ir = r.inverse();
-    const Pk sin_el = z * ir, cos_el = rxy * ir;
-    store(hx, i, x * ir);
-    store(hy, i, y * ir);
-    store(hz, i, sin_el);
+    const D4 rxy = sqrt4(x * x + y * y);
+    const D4 r = sqrt4(rxy * rxy + z * z);
+    for (int j = 0; j < kD4; ++j) {
+      z_max[j] = std::max(z_max[j], std::abs(z_measured[j]));
+      r_min[j] = std::min(r_min[j], r[j]);
+    }
+    const D4 ir = 1.0 / r;
+    const D4 sin_el = z * ir, cos_el = rxy * ir;
+    store4(hx + i, x * ir);
+    store4(hy + i, y * ir);
+    store4(hz + i, sin_el);
     if constexpr (!kNoise) continue;
-    const Pk irxy = rxy.max(std::numeric_limits<double>::min()).inverse();
-    store(mk, i, Pk::Zero());
-    store(ax, i, -y * irxy * cos_el * saz);
-    store(ay, i, x * irxy * cos_el * saz);
-    store(ex, i, -sin_el * x * irxy * sel);
-    store(ey, i, -sin_el * y * irxy * sel);
-    store(ez, i, cos_el * sel);
+    D4 rxy_floored;
+    for (int j = 0; j < kD4; ++j) rxy_floored[j] = std::max(rxy[j], tiny);
+    const D4 irxy = 1.0 / rxy_floored;
+    store4(mk + i, D4{});
+    store4(ax + i, -y * irxy * cos_el * saz);
+    store4(ay + i, x * irxy * cos_el * saz);
+    store4(ex + i, -sin_el * x * irxy * sel);
+    store4(ey + i, -sin_el * y * irxy * sel);
+    store4(ez + i, cos_el * sel);
   }
-  return {(nonfinite == 0.0).all(), (z_max == 0.0).all(), r_min.minCoeff()};
+  RowFlags flags{true, true, kInf};
+  for (int j = 0; j < kD4; ++j) {
+    flags.finite = flags.finite && nonfinite[j] == 0.0;
+    flags.flat = flags.flat && z_max[j] == 0.0;
+    flags.r_min = std::min(flags.r_min, r_min[j]);
+  }
+  return flags;
 }
 
 TWIST_WIDE_CLONES void copy_to_float(Prepared& P) {
