@@ -139,6 +139,26 @@ TEST(RadarEgo, PlainLeastSquaresExactOnCleanScan) {
   ASSERT_TRUE(r.ok) << r.reason;
   EXPECT_LT((r.v_S - v).norm(), 1e-9);
   EXPECT_LT((r.cov - crb(pts, 0.1)).norm(), 1e-12 * crb(pts, 0.1).norm());
+  EXPECT_EQ(r.doppler_sigma, 0.1);  // the noise its covariance is in units of
+}
+
+// doppler_sigma * residual_scale is the RMS residual, as for the robust fit (the pipeline's
+// noise tracker reads it from either).
+TEST(RadarEgo, PlainLeastSquaresNoiseScaleIsTheRmsResidual) {
+  std::mt19937_64 rng(4);
+  const auto pts = make_points({}, rng);
+  const Vec3 v(3.0, 0.5, -0.2);
+  const RadarScan s = make_scan(pts, v, 0.2, {}, rng);
+  const auto r = estimate_radar_velocity_lsq(s, calib(0.1));
+  ASSERT_TRUE(r.ok) << r.reason;
+  double sse = 0.0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double e = s.doppler[i] + s.points[i].normalized().dot(r.v_S);
+    sse += e * e;
+  }
+  const double rms = std::sqrt(sse / static_cast<double>(pts.size() - 3));
+  EXPECT_NEAR(r.doppler_sigma * r.residual_scale, rms, 1e-12 * rms);
+  EXPECT_NEAR(rms, 0.2, 0.05);  // the scan's noise, not the calibrated 0.1
 }
 
 // The closed form used in the hot loop equals the Jacobian form of DESIGN 2.1, and that equals a

@@ -259,10 +259,10 @@ RadarEgoResult estimate_radar_velocity_lsq(const RadarScan& scan, const RadarCal
   // Unit weights: v = -(H^T H)^-1 H^T d, cov = s_d^2 (H^T H)^-1 (one solve: no s_i, no loss).
   Fit fit;
   if (!plain_fit(P, opt.max_condition, fit)) return refuse(cond_refusal(fit.cond, opt));
-  const double sd2 = P.sd2;
-  fit.cov *= sd2;
-  fit.chi2 /= sd2;
-  P.sd2 = 1.0;
+  // chi2 in units of the Doppler variance, so residual_scale reads like the robust fit's and
+  // doppler_sigma * residual_scale is the RMS residual (DopplerNoiseTracker's input).
+  fit.cov *= P.sd2;
+  fit.chi2 /= P.sd2;
   P.col(kMask).setOnes();  // every detection is used
   RadarEgoResult res;
   finish(P, fit, opt, res);
