@@ -64,9 +64,9 @@ constexpr std::ptrdiff_t kBlock = 64;
 // on CPUs that have it: twice the lanes a register. AVX2 alone, not FMA: the same operations, so
 // the same roundings and the same inlier sets as the baseline x86-64 build.
 // GCC only (Clang does not clone templates), and not under AddressSanitizer (its runtime is not
-// up yet when the loader resolves the clones).
+// up yet when the loader resolves the clones); -DTWIST_NO_WIDE_CLONES builds the baseline alone.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
-    !defined(__SANITIZE_ADDRESS__)
+    !defined(__SANITIZE_ADDRESS__) && !defined(TWIST_NO_WIDE_CLONES)
 #define TWIST_WIDE_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define TWIST_WIDE_CLONES
