@@ -181,18 +181,6 @@ struct Sums {
   double chi2 = 0.0;      // sum mask (r / s)^2
 };
 
-// Two rows at a time: one SSE2 register of doubles (Eigen maps it to packet operations).
-using Pk = Eigen::Array2d;
-inline Pk load(const double* p, std::ptrdiff_t i) { return Eigen::Map<const Pk>(p + i); }
-inline void store(double* p, std::ptrdiff_t i, const Pk& x) { Eigen::Map<Pk>(p + i) = x; }
-
-// The normal equations at v in one pass over the rows, with the point noise of each row folded
-// in as it goes (nothing per row is stored):
-//   s^2 = s_d^2 + (a^T v)^2 + (e^T v)^2,  r = d + h^T v,  u^2 = r^2 / s^2,
-//   w = mask * rho'(u) / u  (IRLS: minimising sum rho(u) is a sequence of weighted least-squares
-//   problems),  q = w / s^2,
-//   A = sum q h h^T,  b = -sum q d h;  when kFinal also B = sum w q h h^T and chi2 = sum mask u^2.
-// Each sum is kept per lane and added at the end (exact up to the order of the additions).
 // Four rows at a time as a GCC / Clang vector: two SSE2 registers in the baseline build, one AVX
 // register in the AVX2 clone. The helpers are inlined, so the vector ABI that GCC warns about
 // (-Wpsabi) never crosses a call.
@@ -215,6 +203,13 @@ inline D4 sqrt4(const D4& x) {
   return r;
 }
 
+// The normal equations at v in one pass over the rows, with the point noise of each row folded
+// in as it goes (nothing per row is stored):
+//   s^2 = s_d^2 + (a^T v)^2 + (e^T v)^2,  r = d + h^T v,  u^2 = r^2 / s^2,
+//   w = mask * rho'(u) / u  (IRLS: minimising sum rho(u) is a sequence of weighted least-squares
+//   problems),  q = w / s^2,
+//   A = sum q h h^T,  b = -sum q d h;  when kFinal also B = sum w q h h^T and chi2 = sum mask u^2.
+// Each sum is kept per lane and added at the end (exact up to the order of the additions).
 template <bool kPlanar, RadarLoss kLoss, bool kFinal>
 TWIST_WIDE_CLONES Sums accumulate_rows(const Prepared& P, const Vec3& v, double c) {
   const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD),
