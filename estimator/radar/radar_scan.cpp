@@ -68,8 +68,10 @@ constexpr std::ptrdiff_t kBlock = 64;
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
     !defined(__SANITIZE_ADDRESS__) && !defined(TWIST_NO_WIDE_CLONES)
 #define TWIST_WIDE_CLONES __attribute__((target_clones("avx2", "default")))
+constexpr int kW = 4;  // doubles a vector: one AVX register (two SSE2 ones in the default clone)
 #else
 #define TWIST_WIDE_CLONES
+constexpr int kW = 2;  // doubles a vector: one SSE2 / NEON register
 #endif
 
 template <bool kPlanar>
@@ -181,25 +183,28 @@ struct Sums {
   double chi2 = 0.0;      // sum mask (r / s)^2
 };
 
-// Four rows at a time as a GCC / Clang vector: two SSE2 registers in the baseline build, one AVX
-// register in the AVX2 clone. The helpers are inlined, so the vector ABI that GCC warns about
-// (-Wpsabi) never crosses a call.
+// kW rows at a time as a GCC / Clang vector (the width of the target, above). The helpers are
+// inlined, so the vector ABI that GCC warns about (-Wpsabi) never crosses a call.
 #if defined(__GNUC__)  // Clang too
 #pragma GCC diagnostic ignored "-Wpsabi"
 #endif
-typedef double D4 __attribute__((vector_size(4 * sizeof(double))));
-constexpr int kD4 = 4;
-inline D4 load4(const double* p) {
-  D4 v;
+typedef double Dv __attribute__((vector_size(kW * sizeof(double))));
+inline Dv loadv(const double* p) {
+  Dv v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store4(double* p, const D4& v) { std::memcpy(p, &v, sizeof v); }
-inline double sum4(const D4& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+inline void storev(double* p, const Dv& v) { std::memcpy(p, &v, sizeof v); }
+// Pairwise: (v0 + v1) + (v2 + v3) + ...
+inline double sumv(const Dv& v) {
+  double s = v[0] + v[1];
+  for (int j = 2; j < kW; j += 2) s += v[j] + v[j + 1];
+  return s;
+}
 // Lane by lane; vectorised as one instruction (radar_scan.cpp is built without errno from sqrt).
-inline D4 sqrt4(const D4& x) {
-  D4 r;
-  for (int j = 0; j < kD4; ++j) r[j] = std::sqrt(x[j]);
+inline Dv sqrtv(const Dv& x) {
+  Dv r;
+  for (int j = 0; j < kW; ++j) r[j] = std::sqrt(x[j]);
   return r;
 }
 
@@ -218,47 +223,49 @@ TWIST_WIDE_CLONES Sums accumulate_rows(const Prepared& P, const Vec3& v, double 
   const double vx = v.x(), vy = v.y(), vz = v.z(), sd2 = P.sd2, c2 = c * c;
   const double c2_knee = c2 * (1.0 - 1e-12);
   // A: xx xy xz yy yz zz, then b: x y z; B: xx xy xz yy yz zz.
-  D4 a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
-  D4 B_xx{}, B_xy{}, B_xz{}, B_yy{}, B_yz{}, B_zz{}, chi2{};
-  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
-    const D4 x = load4(hx + i), y = load4(hy + i), d = load4(dd + i);
-    const D4 an = load4(ax + i) * vx + load4(ay + i) * vy;
-    D4 s2 = sd2 + an * an;
-    D4 r = d + x * vx + y * vy;
-    D4 z{};
+  Dv a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
+  Dv B_xx{}, B_xy{}, B_xz{}, B_yy{}, B_yz{}, B_zz{}, chi2{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv x = loadv(hx + i), y = loadv(hy + i), d = loadv(dd + i);
+    const Dv an = loadv(ax + i) * vx + loadv(ay + i) * vy;
+    Dv s2 = sd2 + an * an;
+    Dv r = d + x * vx + y * vy;
+    Dv z{};
     if constexpr (!kPlanar) {
-      z = load4(hz + i);
-      const D4 en = load4(ex + i) * vx + load4(ey + i) * vy + load4(ez + i) * vz;
+      z = loadv(hz + i);
+      const Dv en = loadv(ex + i) * vx + loadv(ey + i) * vy + loadv(ez + i) * vz;
       s2 += en * en;
       r += z * vz;
     }
-    const D4 inv = 1.0 / s2;
-    const D4 u2 = r * r * inv;
-    D4 w = load4(mk + i);
+    const Dv inv = 1.0 / s2;
+    const Dv u2 = r * r * inv;
+    Dv w = loadv(mk + i);
     // Huber: w = min(1, c / |u|) (u = 0: min(inf, 1)), which is exactly 1 wherever u^2 is below
     // c^2 (1 - 1e-12); most rows are, and skip the square root and the division.
     if constexpr (kLoss == RadarLoss::kHuber) {
-      const D4 t = w * u2;
-      if (t[0] >= c2_knee || t[1] >= c2_knee || t[2] >= c2_knee || t[3] >= c2_knee)
-        for (int j = 0; j < kD4; ++j) w[j] *= std::min(c / std::sqrt(u2[j]), 1.0);
+      const Dv t = w * u2;
+      bool past = false;
+      for (int j = 0; j < kW; ++j) past = past || t[j] >= c2_knee;
+      if (past)
+        for (int j = 0; j < kW; ++j) w[j] *= std::min(c / std::sqrt(u2[j]), 1.0);
     }
     if constexpr (kLoss == RadarLoss::kCauchy) w /= 1.0 + u2 / c2;
-    const D4 q = w * inv;
-    const D4 qx = q * x, qy = q * y;
+    const Dv q = w * inv;
+    const Dv qx = q * x, qy = q * y;
     a_xx += qx * x;
     a_xy += qx * y;
     a_yy += qy * y;
     b_x += qx * d;
     b_y += qy * d;
     if constexpr (!kPlanar) {
-      const D4 qz = q * z;
+      const Dv qz = q * z;
       a_xz += qx * z;
       a_yz += qy * z;
       a_zz += qz * z;
       b_z += qz * d;
     }
     if constexpr (kFinal) {
-      const D4 wq = w * q, wqx = wq * x, wqy = wq * y;
+      const Dv wq = w * q, wqx = wq * x, wqy = wq * y;
       B_xx += wqx * x;
       B_xy += wqx * y;
       B_yy += wqy * y;
@@ -267,17 +274,17 @@ TWIST_WIDE_CLONES Sums accumulate_rows(const Prepared& P, const Vec3& v, double 
         B_yz += wqy * z;
         B_zz += wq * z * z;
       }
-      chi2 += load4(mk + i) * u2;
+      chi2 += loadv(mk + i) * u2;
     }
   }
   Sums S;
-  S.A << sum4(a_xx), sum4(a_xy), sum4(a_xz), sum4(a_xy), sum4(a_yy), sum4(a_yz), sum4(a_xz),
-      sum4(a_yz), sum4(a_zz);
-  S.b << -sum4(b_x), -sum4(b_y), -sum4(b_z);
+  S.A << sumv(a_xx), sumv(a_xy), sumv(a_xz), sumv(a_xy), sumv(a_yy), sumv(a_yz), sumv(a_xz),
+      sumv(a_yz), sumv(a_zz);
+  S.b << -sumv(b_x), -sumv(b_y), -sumv(b_z);
   if constexpr (kFinal) {
-    S.B << sum4(B_xx), sum4(B_xy), sum4(B_xz), sum4(B_xy), sum4(B_yy), sum4(B_yz), sum4(B_xz),
-        sum4(B_yz), sum4(B_zz);
-    S.chi2 = sum4(chi2);
+    S.B << sumv(B_xx), sumv(B_xy), sumv(B_xz), sumv(B_xy), sumv(B_yy), sumv(B_yz), sumv(B_xz),
+        sumv(B_yz), sumv(B_zz);
+    S.chi2 = sumv(chi2);
   }
   return S;
 }
@@ -345,9 +352,9 @@ struct PlainSums {
 
 TWIST_WIDE_CLONES PlainSums plain_sums(const Prepared& P) {
   const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD);
-  D4 a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
-  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
-    const D4 x = load4(hx + i), y = load4(hy + i), z = load4(hz + i), d = load4(dd + i);
+  Dv a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv x = loadv(hx + i), y = loadv(hy + i), z = loadv(hz + i), d = loadv(dd + i);
     a_xx += x * x;
     a_xy += x * y;
     a_xz += x * z;
@@ -359,21 +366,21 @@ TWIST_WIDE_CLONES PlainSums plain_sums(const Prepared& P) {
     b_z += z * d;
   }
   PlainSums S;
-  S.A << sum4(a_xx), sum4(a_xy), sum4(a_xz), sum4(a_xy), sum4(a_yy), sum4(a_yz), sum4(a_xz),
-      sum4(a_yz), sum4(a_zz);
-  S.b << -sum4(b_x), -sum4(b_y), -sum4(b_z);
+  S.A << sumv(a_xx), sumv(a_xy), sumv(a_xz), sumv(a_xy), sumv(a_yy), sumv(a_yz), sumv(a_xz),
+      sumv(a_yz), sumv(a_zz);
+  S.b << -sumv(b_x), -sumv(b_y), -sumv(b_z);
   return S;
 }
 
 TWIST_WIDE_CLONES double plain_chi2(const Prepared& P, const Vec3& v) {
   const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD);
   const double vx = v.x(), vy = v.y(), vz = v.z();
-  D4 chi2{};
-  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
-    const D4 r = load4(dd + i) + load4(hx + i) * vx + load4(hy + i) * vy + load4(hz + i) * vz;
+  Dv chi2{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv r = loadv(dd + i) + loadv(hx + i) * vx + loadv(hy + i) * vy + loadv(hz + i) * vz;
     chi2 += r * r;
   }
-  return sum4(chi2);
+  return sumv(chi2);
 }
 
 }  // namespace
@@ -532,7 +539,7 @@ struct RowFlags {
   double r_min;  // the smallest range
 };
 
-// The columns of every row (n rounded up to kPad), four rows at a time:
+// The columns of every row (n rounded up to kPad), kW rows at a time:
 //   r_xy = |p_xy|, r = |p|, h = p / r, (cos el, sin el) = (r_xy, z) / r, (cos az, sin az) =
 //   (x, y) / r_xy,  a = s_az cos(el) (-sin az, cos az, 0),
 //   e = s_el (-sin el cos az, -sin el sin az, cos el).
@@ -546,35 +553,35 @@ TWIST_WIDE_CLONES RowFlags lay_out_rows(Prepared& P, bool dims2, double saz, dou
          *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz),
          *mk = P.ptr(kMask);
   const double tiny = std::numeric_limits<double>::min();
-  D4 nonfinite{}, z_max{}, r_min = D4{} + kInf;
-  for (std::ptrdiff_t i = 0; i < P.stride; i += kD4) {
-    const D4 x = load4(hx + i), y = load4(hy + i), z_measured = load4(ez + i), d = load4(dd + i);
-    const D4 z = dims2 ? D4{} : z_measured;
+  Dv nonfinite{}, z_max{}, r_min = Dv{} + kInf;
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv x = loadv(hx + i), y = loadv(hy + i), z_measured = loadv(ez + i), d = loadv(dd + i);
+    const Dv z = dims2 ? Dv{} : z_measured;
     nonfinite += (x - x) + (y - y) + (z_measured - z_measured) + (d - d);
-    const D4 rxy = sqrt4(x * x + y * y);
-    const D4 r = sqrt4(rxy * rxy + z * z);
-    for (int j = 0; j < kD4; ++j) {
+    const Dv rxy = sqrtv(x * x + y * y);
+    const Dv r = sqrtv(rxy * rxy + z * z);
+    for (int j = 0; j < kW; ++j) {
       z_max[j] = std::max(z_max[j], std::abs(z_measured[j]));
       r_min[j] = std::min(r_min[j], r[j]);
     }
-    const D4 ir = 1.0 / r;
-    const D4 sin_el = z * ir, cos_el = rxy * ir;
-    store4(hx + i, x * ir);
-    store4(hy + i, y * ir);
-    store4(hz + i, sin_el);
+    const Dv ir = 1.0 / r;
+    const Dv sin_el = z * ir, cos_el = rxy * ir;
+    storev(hx + i, x * ir);
+    storev(hy + i, y * ir);
+    storev(hz + i, sin_el);
     if constexpr (!kNoise) continue;
-    D4 rxy_floored;
-    for (int j = 0; j < kD4; ++j) rxy_floored[j] = std::max(rxy[j], tiny);
-    const D4 irxy = 1.0 / rxy_floored;
-    store4(mk + i, D4{});
-    store4(ax + i, -y * irxy * cos_el * saz);
-    store4(ay + i, x * irxy * cos_el * saz);
-    store4(ex + i, -sin_el * x * irxy * sel);
-    store4(ey + i, -sin_el * y * irxy * sel);
-    store4(ez + i, cos_el * sel);
+    Dv rxy_floored;
+    for (int j = 0; j < kW; ++j) rxy_floored[j] = std::max(rxy[j], tiny);
+    const Dv irxy = 1.0 / rxy_floored;
+    storev(mk + i, Dv{});
+    storev(ax + i, -y * irxy * cos_el * saz);
+    storev(ay + i, x * irxy * cos_el * saz);
+    storev(ex + i, -sin_el * x * irxy * sel);
+    storev(ey + i, -sin_el * y * irxy * sel);
+    storev(ez + i, cos_el * sel);
   }
   RowFlags flags{true, true, kInf};
-  for (int j = 0; j < kD4; ++j) {
+  for (int j = 0; j < kW; ++j) {
     flags.finite = flags.finite && nonfinite[j] == 0.0;
     flags.flat = flags.flat && z_max[j] == 0.0;
     flags.r_min = std::min(flags.r_min, r_min[j]);
