@@ -61,8 +61,9 @@ constexpr int kLanes = 8;
 constexpr std::ptrdiff_t kBlock = 64;
 
 // The hot loops (inlier counts, gates, the fits' sums) also built for AVX2, picked at load time
-// on CPUs that have it: twice the lanes a register. AVX2 alone, not FMA: the same operations, so
-// the same roundings and the same inlier sets as the baseline x86-64 build.
+// on CPUs that have it: twice the lanes a register. AVX2 alone, not FMA: the same operations in
+// the same lanes, so the same roundings and inlier sets as the default clone. A build without
+// clones sums in 2 lanes instead of 4: equal up to the order of the additions.
 // GCC only (Clang does not clone templates), and not under AddressSanitizer (its runtime is not
 // up yet when the loader resolves the clones); -DTWIST_NO_WIDE_CLONES builds the baseline alone.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
