@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <utility>
 
@@ -15,22 +16,32 @@ namespace detail {
 namespace {
 
 // The residual r_i = d_i + h_i^T v (zero for a static point without noise) and its variance
-// s_i^2 at hypothesis v, read straight from the columns (the hot loops inline this).
-template <typename T>
+// s_i^2 at hypothesis v, read straight from the columns (the hot loops inline this). A 2-D
+// scan (kPlanar) has h_z = 0 and e = 0 and its hypotheses v_z = 0: those terms are exact zeros
+// and are skipped.
+template <typename T, bool kPlanar>
 struct Residual {
   const T *__restrict hx, *__restrict hy, *__restrict hz, *__restrict d, *__restrict ax,
       *__restrict ay, *__restrict ex, *__restrict ey, *__restrict ez;
   T vx, vy, vz, sd2;
-  Residual(const T* base, std::ptrdiff_t n, const Vec3& v, double sd2_)
-      : hx(base + kHx * n), hy(base + kHy * n), hz(base + kHz * n), d(base + kD * n),
-        ax(base + kAx * n), ay(base + kAy * n), ex(base + kEx * n), ey(base + kEy * n),
-        ez(base + kEz * n), vx(static_cast<T>(v.x())), vy(static_cast<T>(v.y())),
-        vz(static_cast<T>(v.z())), sd2(static_cast<T>(sd2_)) {}
-  T r(std::ptrdiff_t i) const { return d[i] + hx[i] * vx + hy[i] * vy + hz[i] * vz; }
+  Residual(const T* base, std::ptrdiff_t stride, const Vec3& v, double sd2_)
+      : hx(base + kHx * stride), hy(base + kHy * stride), hz(base + kHz * stride),
+        d(base + kD * stride), ax(base + kAx * stride), ay(base + kAy * stride),
+        ex(base + kEx * stride), ey(base + kEy * stride), ez(base + kEz * stride),
+        vx(static_cast<T>(v.x())), vy(static_cast<T>(v.y())), vz(static_cast<T>(v.z())),
+        sd2(static_cast<T>(sd2_)) {}
+  T r(std::ptrdiff_t i) const {
+    const T rxy = d[i] + hx[i] * vx + hy[i] * vy;
+    if constexpr (kPlanar) return rxy;
+    else return rxy + hz[i] * vz;
+  }
   T s2(std::ptrdiff_t i) const {
     const T a = ax[i] * vx + ay[i] * vy;
-    const T b = ex[i] * vx + ey[i] * vy + ez[i] * vz;
-    return sd2 + a * a + b * b;
+    if constexpr (kPlanar) return sd2 + a * a;
+    else {
+      const T b = ex[i] * vx + ey[i] * vy + ez[i] * vz;
+      return sd2 + a * a + b * b;
+    }
   }
   // 1 for an inlier (r^2 <= k^2 s^2), else 0, as T so that GCC vectorises the loops (a sum of
   // 0 / 1 is exact in any order; separate lane accumulators below let the compiler reorder it
@@ -41,23 +52,32 @@ struct Residual {
   }
 };
 
-Residual<float> fast_residual(const Prepared& P, const Vec3& v) {
-  return {P.fbuf.data(), P.n, v, P.sd2};
-}
-Residual<double> exact_residual(const Prepared& P, const Vec3& v) {
-  return {P.buf.data(), P.n, v, P.sd2};
+template <bool kPlanar>
+Residual<float, kPlanar> fast_residual(const Prepared& P, const Vec3& v) {
+  return {P.fbuf.data(), P.stride, v, P.sd2};
 }
 
 constexpr int kLanes = 8;
 constexpr std::ptrdiff_t kBlock = 64;
 
-}  // namespace
+// The hot loops (inlier counts, gates, the fits' sums) also built for AVX2, picked at load time
+// on CPUs that have it: twice the lanes a register. AVX2 alone, not FMA: the same operations in
+// the same lanes, so the same roundings and inlier sets as the default clone. A build without
+// clones sums in 2 lanes instead of 4: equal up to the order of the additions.
+// GCC only (Clang does not clone templates), and not under AddressSanitizer (its runtime is not
+// up yet when the loader resolves the clones); -DTWIST_NO_WIDE_CLONES builds the baseline alone.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__) && \
+    !defined(__SANITIZE_ADDRESS__) && !defined(TWIST_NO_WIDE_CLONES)
+#define TWIST_WIDE_CLONES __attribute__((target_clones("avx2", "default")))
+constexpr int kW = 4;  // doubles a vector: one AVX register (two SSE2 ones in the default clone)
+#else
+#define TWIST_WIDE_CLONES
+constexpr int kW = 2;  // doubles a vector: one SSE2 / NEON register
+#endif
 
-// Inliers of hypothesis v. Counted in blocks; once the count cannot reach `bound` any more the
-// hypothesis is abandoned and a number below `bound` is returned (exact bail-out: a hypothesis
-// that could tie or beat the bound is always counted in full).
-int count_inliers(const Prepared& P, const Vec3& v, double k2, int bound) {
-  const auto R = fast_residual(P, v);
+template <bool kPlanar>
+TWIST_WIDE_CLONES int count_inliers_impl(const Prepared& P, const Vec3& v, double k2, int bound) {
+  const auto R = fast_residual<kPlanar>(P, v);
   const float fk2 = static_cast<float>(k2);
   const std::ptrdiff_t n = P.n;
   std::ptrdiff_t total = 0;
@@ -74,28 +94,51 @@ int count_inliers(const Prepared& P, const Vec3& v, double k2, int bound) {
   return static_cast<int>(total);
 }
 
+template <bool kPlanar>
+TWIST_WIDE_CLONES int gate_impl(Prepared& P, const Vec3& v, double k2) {
+  const auto R = fast_residual<kPlanar>(P, v);
+  const float fk2 = static_cast<float>(k2);
+  double* mask = P.ptr(kMask);  // doubles: cannot alias the float columns
+  const std::ptrdiff_t n = P.n;
+  std::ptrdiff_t changed = 0;
+  for (std::ptrdiff_t start = 0; start < n; start += kBlock) {
+    const std::ptrdiff_t end = std::min(n, start + kBlock);
+    float acc[kLanes] = {};  // |fresh - old| is 0 or 1: exact in float, as in count_inliers
+    std::ptrdiff_t i = start;
+    for (; i + kLanes <= end; i += kLanes)
+      for (int j = 0; j < kLanes; ++j) {
+        const float fresh = R.inlier(i + j, fk2);
+        acc[j] += std::abs(fresh - static_cast<float>(mask[i + j]));
+        mask[i + j] = fresh;
+      }
+    for (; i < end; ++i) {
+      const float fresh = R.inlier(i, fk2);
+      acc[0] += std::abs(fresh - static_cast<float>(mask[i]));
+      mask[i] = fresh;
+    }
+    for (int j = 0; j < kLanes; ++j) changed += static_cast<std::ptrdiff_t>(acc[j]);
+  }
+  return static_cast<int>(changed);
+}
+
+}  // namespace
+
+// Inliers of hypothesis v. Counted in blocks; once the count cannot reach `bound` any more the
+// hypothesis is abandoned and a number below `bound` is returned (exact bail-out: a hypothesis
+// that could tie or beat the bound is always counted in full).
+int count_inliers(const Prepared& P, const Vec3& v, double k2, int bound) {
+  return P.planar ? count_inliers_impl<true>(P, v, k2, bound)
+                  : count_inliers_impl<false>(P, v, k2, bound);
+}
+
 // kMask = 1 where r_i^2 <= k^2 s_i^2 at v; returns how many entries changed.
 int gate(Prepared& P, const Vec3& v, double k2) {
-  const auto R = fast_residual(P, v);
-  const float fk2 = static_cast<float>(k2);
-  double* fresh = P.col(kW).data();
-  const std::ptrdiff_t n = P.n;
-  // Through a block on the stack: stores that cannot alias the columns let GCC vectorise.
-  float tmp[kBlock];
-  for (std::ptrdiff_t start = 0; start < n; start += kBlock) {
-    const std::ptrdiff_t len = std::min(kBlock, n - start);
-    for (std::ptrdiff_t j = 0; j < len; ++j) tmp[j] = R.inlier(start + j, fk2);
-    std::copy(tmp, tmp + len, fresh + start);
-  }
-  const Prepared& C = P;
-  const int changed = static_cast<int>((C.col(kW) - C.col(kMask)).abs().sum());
-  P.col(kMask) = C.col(kW);
-  return changed;
+  return P.planar ? gate_impl<true>(P, v, k2) : gate_impl<false>(P, v, k2);
 }
 
 // MSAC cost sum_i min(r_i^2 / s_i^2, k^2): breaks ties between hypotheses of equal count.
 double msac_cost(const Prepared& P, const Vec3& v, double k2) {
-  const auto R = exact_residual(P, v);
+  const Residual<double, false> R(P.buf.data(), P.stride, v, P.sd2);
   double cost = 0.0;
   for (std::ptrdiff_t i = 0; i < P.n; ++i) {
     const double r = R.r(i);
@@ -141,49 +184,127 @@ struct Sums {
   double chi2 = 0.0;      // sum mask (r / s)^2
 };
 
-Mat3 sym3(const double* t) {
-  Mat3 A;
-  A << t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5];
-  return A;
+// kW rows at a time as a GCC / Clang vector (the width of the target, above). The helpers are
+// inlined, so the vector ABI that GCC warns about (-Wpsabi) never crosses a call.
+#if defined(__GNUC__)  // Clang too
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+typedef double Dv __attribute__((vector_size(kW * sizeof(double))));
+inline Dv loadv(const double* p) {
+  Dv v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void storev(double* p, const Dv& v) { std::memcpy(p, &v, sizeof v); }
+// Pairwise: (v0 + v1) + (v2 + v3) + ...
+inline double sumv(const Dv& v) {
+  double s = v[0] + v[1];
+  for (int j = 2; j < kW; j += 2) s += v[j] + v[j + 1];
+  return s;
+}
+// Lane by lane; vectorised as one instruction (radar_scan.cpp is built without errno from sqrt).
+inline Dv sqrtv(const Dv& x) {
+  Dv r;
+  for (int j = 0; j < kW; ++j) r[j] = std::sqrt(x[j]);
+  return r;
 }
 
-// The normal equations at v. Robust weights w(u) from u^2 = (r / s)^2 times the mask (IRLS:
-// minimising sum rho(u) is a sequence of weighted least-squares problems with
-// w = rho'(u) / u), q = w / s^2, then A = sum q h h^T and b = -sum q d h as G^T q; when
-// `final`, also B = sum w q h h^T and chi2. Eigen expressions: vectorised passes.
-Sums accumulate(Prepared& P, const Vec3& v, RadarLoss loss, double c, bool final) {
-  const Prepared& C = P;
-  const double vx = v.x(), vy = v.y(), vz = v.z();
-  P.col(kInv) = (P.sd2 + (C.col(kAx) * vx + C.col(kAy) * vy).square() +
-                 (C.col(kEx) * vx + C.col(kEy) * vy + C.col(kEz) * vz).square())
-                    .inverse();
-  const auto u2 =
-      (C.col(kD) + C.col(kHx) * vx + C.col(kHy) * vy + C.col(kHz) * vz).square() * C.col(kInv);
-  // q = w / s^2 in one pass (w itself only for the final pass).
-  switch (loss) {
-    case RadarLoss::kHuber:  // w = min(1, c / |u|); u = 0 gives min(1, inf) = 1
-      P.col(kQ) = C.col(kMask) * (c / u2.sqrt()).min(1.0) * C.col(kInv);
-      break;
-    case RadarLoss::kCauchy:  // w = 1 / (1 + u^2 / c^2)
-      P.col(kQ) = C.col(kMask) / (1.0 + u2 / (c * c)) * C.col(kInv);
-      break;
-    case RadarLoss::kNone:
-      P.col(kQ) = C.col(kMask) * C.col(kInv);
-      break;
+// The normal equations at v in one pass over the rows, with the point noise of each row folded
+// in as it goes (nothing per row is stored):
+//   s^2 = s_d^2 + (a^T v)^2 + (e^T v)^2,  r = d + h^T v,  u^2 = r^2 / s^2,
+//   w = mask * rho'(u) / u  (IRLS: minimising sum rho(u) is a sequence of weighted least-squares
+//   problems),  q = w / s^2,
+//   A = sum q h h^T,  b = -sum q d h;  when kFinal also B = sum w q h h^T and chi2 = sum mask u^2.
+// Each sum is kept per lane and added at the end (exact up to the order of the additions).
+template <bool kPlanar, RadarLoss kLoss, bool kFinal>
+TWIST_WIDE_CLONES Sums accumulate_rows(const Prepared& P, const Vec3& v, double c) {
+  const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD),
+               *ax = P.ptr(kAx), *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy),
+               *ez = P.ptr(kEz), *mk = P.ptr(kMask);
+  const double vx = v.x(), vy = v.y(), vz = v.z(), sd2 = P.sd2, c2 = c * c;
+  const double c2_knee = c2 * (1.0 - 1e-12);
+  // A: xx xy xz yy yz zz, then b: x y z; B: xx xy xz yy yz zz.
+  Dv a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
+  Dv B_xx{}, B_xy{}, B_xz{}, B_yy{}, B_yz{}, B_zz{}, chi2{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv x = loadv(hx + i), y = loadv(hy + i), d = loadv(dd + i);
+    const Dv an = loadv(ax + i) * vx + loadv(ay + i) * vy;
+    Dv s2 = sd2 + an * an;
+    Dv r = d + x * vx + y * vy;
+    Dv z{};
+    if constexpr (!kPlanar) {
+      z = loadv(hz + i);
+      const Dv en = loadv(ex + i) * vx + loadv(ey + i) * vy + loadv(ez + i) * vz;
+      s2 += en * en;
+      r += z * vz;
+    }
+    const Dv inv = 1.0 / s2;
+    const Dv u2 = r * r * inv;
+    Dv w = loadv(mk + i);
+    // Huber: w = min(1, c / |u|) (u = 0: min(inf, 1)), which is exactly 1 wherever u^2 is below
+    // c^2 (1 - 1e-12); most rows are, and skip the square root and the division.
+    if constexpr (kLoss == RadarLoss::kHuber) {
+      const Dv t = w * u2;
+      bool past = false;
+      for (int j = 0; j < kW; ++j) past = past || t[j] >= c2_knee;
+      if (past)
+        for (int j = 0; j < kW; ++j) w[j] *= std::min(c / std::sqrt(u2[j]), 1.0);
+    }
+    if constexpr (kLoss == RadarLoss::kCauchy) w /= 1.0 + u2 / c2;
+    const Dv q = w * inv;
+    const Dv qx = q * x, qy = q * y;
+    a_xx += qx * x;
+    a_xy += qx * y;
+    a_yy += qy * y;
+    b_x += qx * d;
+    b_y += qy * d;
+    if constexpr (!kPlanar) {
+      const Dv qz = q * z;
+      a_xz += qx * z;
+      a_yz += qy * z;
+      a_zz += qz * z;
+      b_z += qz * d;
+    }
+    if constexpr (kFinal) {
+      const Dv wq = w * q, wqx = wq * x, wqy = wq * y;
+      B_xx += wqx * x;
+      B_xy += wqx * y;
+      B_yy += wqy * y;
+      if constexpr (!kPlanar) {
+        B_xz += wqx * z;
+        B_yz += wqy * z;
+        B_zz += wq * z * z;
+      }
+      chi2 += loadv(mk + i) * u2;
+    }
   }
-  Eigen::Matrix<double, kG, 1> t = C.G().transpose() * C.col(kQ).matrix();
   Sums S;
-  S.A = sym3(t.data());
-  S.b << -t[6], -t[7], -t[8];
-  if (final) {
-    P.col(kQ) = C.col(kQ).square() / C.col(kInv);  // w q = q^2 s^2
-    t = C.G().transpose() * C.col(kQ).matrix();
-    S.B = sym3(t.data());
-    S.chi2 = (C.col(kMask) * u2).sum();
+  S.A << sumv(a_xx), sumv(a_xy), sumv(a_xz), sumv(a_xy), sumv(a_yy), sumv(a_yz), sumv(a_xz),
+      sumv(a_yz), sumv(a_zz);
+  S.b << -sumv(b_x), -sumv(b_y), -sumv(b_z);
+  if constexpr (kFinal) {
+    S.B << sumv(B_xx), sumv(B_xy), sumv(B_xz), sumv(B_xy), sumv(B_yy), sumv(B_yz), sumv(B_xz),
+        sumv(B_yz), sumv(B_zz);
+    S.chi2 = sumv(chi2);
   }
   return S;
 }
 
+template <bool kPlanar, bool kFinal>
+Sums accumulate_loss(const Prepared& P, const Vec3& v, RadarLoss loss, double c) {
+  switch (loss) {
+    case RadarLoss::kHuber: return accumulate_rows<kPlanar, RadarLoss::kHuber, kFinal>(P, v, c);
+    case RadarLoss::kCauchy: return accumulate_rows<kPlanar, RadarLoss::kCauchy, kFinal>(P, v, c);
+    case RadarLoss::kNone: break;
+  }
+  return accumulate_rows<kPlanar, RadarLoss::kNone, kFinal>(P, v, c);
+}
+
+Sums accumulate(const Prepared& P, const Vec3& v, RadarLoss loss, double c, bool final) {
+  if (P.planar)
+    return final ? accumulate_loss<true, true>(P, v, loss, c) : accumulate_loss<true, false>(P, v, loss, c);
+  return final ? accumulate_loss<false, true>(P, v, loss, c) : accumulate_loss<false, false>(P, v, loss, c);
+}
 
 }  // namespace
 
@@ -221,6 +342,61 @@ bool final_fit(Prepared& P, const Vec3& v, RadarLoss loss, double c, double max_
   return true;
 }
 
+// Unweighted least squares on every row: A = sum h h^T, b = -sum d h, v = A^-1 b, cov = A^-1,
+// chi2 = sum (d + h^T v)^2.
+namespace {
+
+struct PlainSums {
+  Mat3 A;
+  Vec3 b;
+};
+
+TWIST_WIDE_CLONES PlainSums plain_sums(const Prepared& P) {
+  const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD);
+  Dv a_xx{}, a_xy{}, a_xz{}, a_yy{}, a_yz{}, a_zz{}, b_x{}, b_y{}, b_z{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv x = loadv(hx + i), y = loadv(hy + i), z = loadv(hz + i), d = loadv(dd + i);
+    a_xx += x * x;
+    a_xy += x * y;
+    a_xz += x * z;
+    a_yy += y * y;
+    a_yz += y * z;
+    a_zz += z * z;
+    b_x += x * d;
+    b_y += y * d;
+    b_z += z * d;
+  }
+  PlainSums S;
+  S.A << sumv(a_xx), sumv(a_xy), sumv(a_xz), sumv(a_xy), sumv(a_yy), sumv(a_yz), sumv(a_xz),
+      sumv(a_yz), sumv(a_zz);
+  S.b << -sumv(b_x), -sumv(b_y), -sumv(b_z);
+  return S;
+}
+
+TWIST_WIDE_CLONES double plain_chi2(const Prepared& P, const Vec3& v) {
+  const double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD);
+  const double vx = v.x(), vy = v.y(), vz = v.z();
+  Dv chi2{};
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv r = loadv(dd + i) + loadv(hx + i) * vx + loadv(hy + i) * vy + loadv(hz + i) * vz;
+    chi2 += r * r;
+  }
+  return sumv(chi2);
+}
+
+}  // namespace
+
+bool plain_fit(const Prepared& P, double max_cond, Fit& fit) {
+  const PlainSums S = plain_sums(P);
+  fit.cond = condition(S.A, P.planar);
+  if (!(fit.cond <= max_cond)) return false;
+  fit.info = S.A;
+  fit.cov = inverse_block(S.A, P.planar);
+  fit.v = fit.cov * S.b;
+  fit.chi2 = plain_chi2(P, fit.v);
+  return true;
+}
+
 // Chi-square quantile for 2 or 3 degrees of freedom, by bisection on the closed-form CDF.
 double chi2_quantile(int dof, double p) {
   auto cdf = [dof](double x) {
@@ -240,6 +416,12 @@ int fit_dof(const Prepared& P, const Fit&) {
   return static_cast<int>(P.col(kMask).sum()) - P.m;
 }
 
+namespace {
+TWIST_WIDE_CLONES void mask_bytes(const double* mask, int n, std::uint8_t* out) {
+  for (int i = 0; i < n; ++i) out[i] = static_cast<std::uint8_t>(mask[i]);  // 0 or 1
+}
+}  // namespace
+
 RadarEgoResult refuse(std::string reason, int iterations) {
   RadarEgoResult r;
   r.ok = false;
@@ -257,7 +439,7 @@ void finish(const Prepared& P, const Fit& fit, const RadarEgoOptions& opt, Radar
   res.chi2 = fit.chi2;
   res.num_inliers = static_cast<int>(mask.sum());
   res.inlier.resize(static_cast<std::size_t>(P.n));
-  for (int i = 0; i < P.n; ++i) res.inlier[static_cast<std::size_t>(i)] = mask[i] > 0.5 ? 1 : 0;
+  mask_bytes(P.ptr(kMask), P.n, res.inlier.data());
   res.vz_observable = !P.planar;
   res.doppler_sigma = std::sqrt(P.sd2);
   // sqrt(chi2 / dof): the RMS of the normalised inlier residuals. Not a median: the ARS408
@@ -288,8 +470,11 @@ std::string cond_refusal(double cond, const RadarEgoOptions& opt) {
   return os.str();
 }
 
-std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
-                    const RadarEgoOptions& opt, Prepared& P) {
+namespace {
+
+// The refusals of a scan that do not depend on its detections, in the order they are reported.
+std::string header_refusal(const RadarScan& scan, const RadarCalibration& radar,
+                           const RadarEgoOptions& opt) {
   if (std::string bad = opt.validate(); !bad.empty()) return "invalid options: " + bad;
   if (radar.dims != 2 && radar.dims != 3)
     return "radar '" + radar.name + "' has dims " + std::to_string(radar.dims) + " (2 or 3)";
@@ -307,7 +492,18 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
            " Doppler values";
   if (n > static_cast<std::size_t>(std::numeric_limits<int>::max() / 16))
     return "scan has too many detections (" + std::to_string(n) + ")";
+  return {};
+}
 
+bool solved_planar(const RadarCalibration& radar, const RadarEgoOptions& opt, bool flat) {
+  return radar.dims == 2 || (opt.planar_when_flat && flat);
+}
+
+// The refusal for the detections themselves (a non-finite value, a point too close, too few
+// points), found again one detection at a time: the fast passes only flag that one exists.
+std::string detection_refusal(const RadarScan& scan, const RadarCalibration& radar,
+                              const RadarEgoOptions& opt) {
+  const std::size_t n = scan.points.size();
   bool flat = true;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& p = scan.points[i];
@@ -315,59 +511,146 @@ std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
       return "detection " + std::to_string(i) + " has a non-finite position or Doppler";
     if (p.z() != 0.0) flat = false;
   }
-  P.planar = radar.dims == 2 || (opt.planar_when_flat && flat);
-  P.m = P.planar ? 2 : 3;
-  P.n = static_cast<int>(n);
+  const bool planar = solved_planar(radar, opt, flat);
+  std::size_t nearest = 0;
+  double r_min = kInf;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& p = scan.points[i];
+    const double z = planar ? 0.0 : p.z();
+    const double rxy = std::sqrt(p.x() * p.x() + p.y() * p.y());
+    const double r = std::sqrt(rxy * rxy + z * z);
+    if (r < r_min) {
+      r_min = r;
+      nearest = i;
+    }
+  }
+  if (!(r_min >= opt.min_range))
+    return "detection " + std::to_string(nearest) + " at range " + std::to_string(r_min) +
+           " m (below min_range " + std::to_string(opt.min_range) + " m): no direction";
+  const int m = planar ? 2 : 3;
+  if (static_cast<int>(n) < m)
+    return std::to_string(n) + " detections, a " + std::to_string(m) + "-D fit needs at least " +
+           std::to_string(std::max(m, opt.min_inliers));
+  return {};
+}
+
+struct RowFlags {
+  bool finite;   // every coordinate and Doppler finite
+  bool flat;     // every z == 0
+  double r_min;  // the smallest range
+};
+
+// The columns of every row (n rounded up to kPad), kW rows at a time:
+//   r_xy = |p_xy|, r = |p|, h = p / r, (cos el, sin el) = (r_xy, z) / r, (cos az, sin az) =
+//   (x, y) / r_xy,  a = s_az cos(el) (-sin az, cos az, 0),
+//   e = s_el (-sin el cos az, -sin el sin az, cos el).
+// A point straight above has cos(el) = 0, so its e_az does not matter (r_xy floored). Bad
+// input is only flagged here (x - x is 0 exactly when x is finite, NaN otherwise);
+// detection_refusal finds which detection it is.
+// kNoise: also a, e and the mask (cleared).
+template <bool kNoise>
+TWIST_WIDE_CLONES RowFlags lay_out_rows(Prepared& P, bool dims2, double saz, double sel) {
+  double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *hz = P.ptr(kHz), *dd = P.ptr(kD), *ax = P.ptr(kAx),
+         *ay = P.ptr(kAy), *ex = P.ptr(kEx), *ey = P.ptr(kEy), *ez = P.ptr(kEz),
+         *mk = P.ptr(kMask);
+  const double tiny = std::numeric_limits<double>::min();
+  Dv nonfinite{}, z_max{}, r_min = Dv{} + kInf;
+  for (std::ptrdiff_t i = 0; i < P.stride; i += kW) {
+    const Dv x = loadv(hx + i), y = loadv(hy + i), z_measured = loadv(ez + i), d = loadv(dd + i);
+    const Dv z = dims2 ? Dv{} : z_measured;
+    nonfinite += (x - x) + (y - y) + (z_measured - z_measured) + (d - d);
+    const Dv rxy = sqrtv(x * x + y * y);
+    const Dv r = sqrtv(rxy * rxy + z * z);
+    for (int j = 0; j < kW; ++j) {
+      z_max[j] = std::max(z_max[j], std::abs(z_measured[j]));
+      r_min[j] = std::min(r_min[j], r[j]);
+    }
+    const Dv ir = 1.0 / r;
+    const Dv sin_el = z * ir, cos_el = rxy * ir;
+    storev(hx + i, x * ir);
+    storev(hy + i, y * ir);
+    storev(hz + i, sin_el);
+    if constexpr (!kNoise) continue;
+    Dv rxy_floored;
+    for (int j = 0; j < kW; ++j) rxy_floored[j] = std::max(rxy[j], tiny);
+    const Dv irxy = 1.0 / rxy_floored;
+    storev(mk + i, Dv{});
+    storev(ax + i, -y * irxy * cos_el * saz);
+    storev(ay + i, x * irxy * cos_el * saz);
+    storev(ex + i, -sin_el * x * irxy * sel);
+    storev(ey + i, -sin_el * y * irxy * sel);
+    storev(ez + i, cos_el * sel);
+  }
+  RowFlags flags{true, true, kInf};
+  for (int j = 0; j < kW; ++j) {
+    flags.finite = flags.finite && nonfinite[j] == 0.0;
+    flags.flat = flags.flat && z_max[j] == 0.0;
+    flags.r_min = std::min(flags.r_min, r_min[j]);
+  }
+  return flags;
+}
+
+TWIST_WIDE_CLONES void copy_to_float(Prepared& P) {
+  const double* from = P.ptr(kHx);
+  float* to = P.fptr(kHx);
+  for (std::ptrdiff_t i = 0; i < kScanCols * static_cast<std::ptrdiff_t>(P.stride); ++i)
+    to[i] = static_cast<float>(from[i]);
+}
+
+}  // namespace
+
+std::string prepare(const RadarScan& scan, const RadarCalibration& radar,
+                    const RadarEgoOptions& opt, Prepared& P, bool noise_columns) {
+  if (std::string bad = header_refusal(scan, radar, opt); !bad.empty()) return bad;
+  const RadarNoise& nz = radar.noise;
+  const int n = static_cast<int>(scan.points.size());
+  P.n = n;
+  P.stride = (n + kPad - 1) / kPad * kPad;
+  const Eigen::Index stride = P.stride;
+  if (P.buf.size() < kCols * stride) P.buf.resize(kCols * stride);
+  if (noise_columns && P.fbuf.size() < kScanCols * stride) P.fbuf.resize(kScanCols * stride);
   // Unknown noise (NaN) starts from the options' guess; estimate_radar_velocity then finds it.
   const double sd = std::isnan(nz.doppler) ? opt.doppler_sigma_start : nz.doppler;
   P.sd2 = sd * sd;
-  P.buf.resize(static_cast<Eigen::Index>(kCols) * P.n);
-  auto hx = P.col(kHx), hy = P.col(kHy), hz = P.col(kHz), dd = P.col(kD), ax = P.col(kAx),
-       ay = P.col(kAy), ex = P.col(kEx), ey = P.col(kEy), ez = P.col(kEz);
-  // A 2-D radar's hypotheses have vz = 0, so e_el^T v = 0 and its elevation noise drops out.
-  const double saz = nz.azimuth, sel = P.planar ? 0.0 : nz.elevation;
-  // Gather x, y, z (a 2-D radar measures no elevation: its points are taken in the x-y plane)
-  // into workspace columns, then everything else as vectorised column expressions.
-  auto x = P.col(kInv), y = P.col(kW), z = P.col(kQ), rxy = P.col(kMask), ir = P.col(kGxx);
-  for (int i = 0; i < P.n; ++i) {
-    const Vec3& p = scan.points[static_cast<std::size_t>(i)];
-    x[i] = p.x();
-    y[i] = p.y();
-    z[i] = P.planar ? 0.0 : p.z();
-    dd[i] = scan.doppler[static_cast<std::size_t>(i)];
+  // Gather x, y, z and d into the columns h and d (z, as measured, into e_z for now). The rows
+  // past n repeat detection 0, which flags nothing new, so that the pass below runs on whole
+  // packets; they are zeroed after it.
+  double *hx = P.ptr(kHx), *hy = P.ptr(kHy), *dd = P.ptr(kD), *ez = P.ptr(kEz);
+  const Vec3* points = scan.points.data();
+  const double* doppler = scan.doppler.data();
+  for (int i = 0; i < n; ++i) {
+    hx[i] = points[i].x();
+    hy[i] = points[i].y();
+    ez[i] = points[i].z();
+    dd[i] = doppler[i];
   }
-  rxy = (x.square() + y.square()).sqrt();
-  ir = (rxy.square() + z.square()).sqrt();  // r, for now
-  if (Eigen::Index bad; !(ir.minCoeff(&bad) >= opt.min_range))
-    return "detection " + std::to_string(bad) + " at range " + std::to_string(ir[bad]) +
-           " m (below min_range " + std::to_string(opt.min_range) + " m): no direction";
-  ir = ir.inverse();
-  hx = x * ir;
-  hy = y * ir;
-  hz = z * ir;
-  ez = rxy * ir;  // cos(el) for now; sin(el) = hz
-  // (cos az, sin az) = (x, y) / rxy; a point straight above has cos(el) = 0, so its e_az
-  // does not matter.
-  rxy = rxy.max(std::numeric_limits<double>::min()).inverse();
-  ax = -y * rxy * ez * saz;
-  ay = x * rxy * ez * saz;
-  ex = -hz * x * rxy * sel;
-  ey = -hz * y * rxy * sel;
-  ez *= sel;
-  P.col(kMask).setZero();
-  P.col(kGxx) = hx * hx;
-  P.col(kGxy) = hx * hy;
-  P.col(kGxz) = hx * hz;
-  P.col(kGyy) = hy * hy;
-  P.col(kGyz) = hy * hz;
-  P.col(kGzz) = hz * hz;
-  P.col(kGdx) = dd * hx;
-  P.col(kGdy) = dd * hy;
-  P.col(kGdz) = dd * hz;
-  P.make_float();
-  if (P.n < P.m)
-    return std::to_string(P.n) + " detections, a " + std::to_string(P.planar ? 2 : 3) +
-           "-D fit needs at least " + std::to_string(std::max(P.m, opt.min_inliers));
+  for (int i = n; i < P.stride; ++i) {
+    hx[i] = hx[0];
+    hy[i] = hy[0];
+    ez[i] = ez[0];
+    dd[i] = dd[0];
+  }
+  // A 2-D radar measures no elevation: its points are taken in the x-y plane. A 3-D radar is
+  // laid out as 3-D; should all its z be 0 and planar_when_flat, the elevation terms are zeroed
+  // after (its h_z already is).
+  const bool dims2 = radar.dims == 2;
+  const double saz = nz.azimuth, sel = dims2 ? 0.0 : nz.elevation;
+  const RowFlags flags = noise_columns ? lay_out_rows<true>(P, dims2, saz, sel)
+                                       : lay_out_rows<false>(P, dims2, saz, sel);
+  const bool finite = flags.finite, flat = flags.flat, near = !(flags.r_min >= opt.min_range);
+  if (!finite || near) return detection_refusal(scan, radar, opt);
+  P.planar = solved_planar(radar, opt, flat);
+  P.m = P.planar ? 2 : 3;
+  if (n < P.m) return detection_refusal(scan, radar, opt);
+  if (P.planar && !dims2)  // hypotheses have v_z = 0: the elevation noise drops out
+    for (Col c : {kHz, kEx, kEy, kEz}) std::fill(P.ptr(c), P.ptr(c) + n, 0.0);
+  if (!noise_columns) {
+    for (Col c : {kHx, kHy, kHz, kD}) std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
+    return {};
+  }
+  for (Col c : {kHx, kHy, kHz, kD, kAx, kAy, kEx, kEy, kEz})
+    std::fill(P.ptr(c) + n, P.ptr(c) + P.stride, 0.0);
+  copy_to_float(P);
   return {};
 }
 
