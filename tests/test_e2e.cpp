@@ -31,14 +31,15 @@ double json_value(const std::string& json, const std::string& part, const std::s
 struct Result {
   double front_lin, front_ang, back_lin, back_ang, back_coverage;
   double mean_w;  // mean |w_gt| of the sequence, rad/s
+  double still_finite, still_ave;  // the smoother where |w_gt| < 0.05 rad/s
 };
 
 Result run(const std::string& name, const std::string& scene, const std::string& profile, const std::string& noise,
-           double duration) {
+           double duration, const std::string& gen_args = "") {
   const fs::path dir = twist::test::temp_dir("e2e_" + name);
   std::ostringstream gen;
   gen << "twist-gen -q --scene " << scene << " --profile " << profile << " --duration " << duration
-      << " --seed 1 --noise " << noise << " --out " << (dir / "seq").string();
+      << " --seed 1 --noise " << noise << " " << gen_args << " --out " << (dir / "seq").string();
   EXPECT_EQ(run_tool(gen.str(), dir / "gen.log"), 0) << slurp(dir / "gen.log");
   EXPECT_EQ(run_tool("twist-estimate -q --seq " + (dir / "seq").string() + " --out " + (dir / "est").string(), dir / "est.log"), 0)
       << slurp(dir / "est.log");
@@ -52,7 +53,8 @@ Result run(const std::string& name, const std::string& scene, const std::string&
   for (const auto& g : gt) mean_w += g.w_B.norm() / gt.size();
   std::cout << name << ": mean |w_gt| " << mean_w << " rad/s\n";
   return {json_value(j, "front", "lin_ave"), json_value(j, "front", "ang_ave"), json_value(j, "back", "lin_ave"),
-          json_value(j, "back", "ang_ave"), json_value(j, "back", "coverage"), mean_w};
+          json_value(j, "back", "ang_ave"), json_value(j, "back", "coverage"), mean_w,
+          json_value(j, "back", "still_finite"), json_value(j, "back", "still_ang_ave")};
 }
 
 }  // namespace
@@ -95,4 +97,27 @@ TEST(EndToEnd, RoadRealistic) {
   EXPECT_LT(r.back_lin, r.front_lin);
   EXPECT_LT(r.back_ang, r.front_ang);
   EXPECT_LT(r.back_ang, 0.072);
+}
+
+// The open world at 10 rad/s, still for 0.3 s at both ends (issue 14). The bounds are the issue's
+// targets: TE back relative angular AVE <= 10%; in the still phases at least 90% of the samples
+// finite with a mean error <= 0.1 rad/s; whole-sequence coverage >= 90%. These two cases of the
+// sweep (twist-bench stress, seed 1) meet them; flip and lissajous in urban, indoor and road, and
+// the road spin, do not yet (the issue's note has the tables).
+TEST(EndToEnd, UrbanSpinAtTenRadPerSecondWithStillPhases) {
+  const Result r = run("urban_spin10", "urban", "spin", "realistic", 2.0, "--peak-rate 10 --rest 0.3");
+  EXPECT_LE(r.back_ang, 0.10 * r.mean_w);
+  EXPECT_GE(r.still_finite, 0.90);
+  EXPECT_LE(r.still_ave, 0.1);
+  EXPECT_GE(r.back_coverage, 0.90);
+  EXPECT_LT(r.back_lin, 0.02);
+}
+
+TEST(EndToEnd, RoadRandomAtTenRadPerSecondWithStillPhases) {
+  const Result r = run("road_random10", "road", "random", "realistic", 2.0, "--peak-rate 10 --rest 0.3");
+  EXPECT_LE(r.back_ang, 0.10 * r.mean_w);
+  EXPECT_GE(r.still_finite, 0.90);
+  EXPECT_LE(r.still_ave, 0.1);
+  EXPECT_GE(r.back_coverage, 0.90);
+  EXPECT_LT(r.back_lin, 0.02);
 }
