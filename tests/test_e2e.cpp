@@ -102,10 +102,9 @@ TEST(EndToEnd, RoadRealistic) {
 // The open world at 10 rad/s, still for 0.3 s at both ends (issue 14). The bounds are the issue's
 // targets: TE back relative angular AVE <= 10%; in the still phases at least 90% of the samples
 // finite with a mean error <= 0.1 rad/s; whole-sequence coverage >= 90%. These two cases of the
-// sweep (twist-bench stress, seed 1) meet them; flip and lissajous in urban, indoor and road, and
-// the road spin, do not yet (the issue's note has the tables).
-TEST(EndToEnd, UrbanSpinAtTenRadPerSecondWithStillPhases) {
-  const Result r = run("urban_spin10", "urban", "spin", "realistic", 2.0, "--peak-rate 10 --rest 0.3");
+// sweep (twist-bench stress --rates 10, seed 1) meet them, as 6 others of its 16 do; the other 8
+// miss one target or more (the issue's note has the tables).
+void expect_open_world_targets(const Result& r) {
   EXPECT_LE(r.back_ang, 0.10 * r.mean_w);
   EXPECT_GE(r.still_finite, 0.90);
   EXPECT_LE(r.still_ave, 0.1);
@@ -113,11 +112,10 @@ TEST(EndToEnd, UrbanSpinAtTenRadPerSecondWithStillPhases) {
   EXPECT_LT(r.back_lin, 0.02);
 }
 
+TEST(EndToEnd, UrbanSpinAtTenRadPerSecondWithStillPhases) {
+  expect_open_world_targets(run("urban_spin10", "urban", "spin", "realistic", 2.0, "--peak-rate 10 --rest 0.3"));
+}
+
 TEST(EndToEnd, RoadRandomAtTenRadPerSecondWithStillPhases) {
-  const Result r = run("road_random10", "road", "random", "realistic", 2.0, "--peak-rate 10 --rest 0.3");
-  EXPECT_LE(r.back_ang, 0.10 * r.mean_w);
-  EXPECT_GE(r.still_finite, 0.90);
-  EXPECT_LE(r.still_ave, 0.1);
-  EXPECT_GE(r.back_coverage, 0.90);
-  EXPECT_LT(r.back_lin, 0.02);
+  expect_open_world_targets(run("road_random10", "road", "random", "realistic", 2.0, "--peak-rate 10 --rest 0.3"));
 }

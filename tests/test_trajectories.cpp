@@ -20,22 +20,29 @@ Trajectory make(const std::string& p, double dur, std::uint64_t seed, double pea
   o.start.q = Quat(Eigen::AngleAxisd(0.4, Vec3::UnitZ()));
   return make_trajectory(o);
 }
+// v, a and w of the reference at t against central differences of p, v and q; w_dot too when
+// `angular_acceleration` (the ease of a rest phase is C2 in attitude, its w_dot only piecewise).
+void expect_consistent_derivatives(const Trajectory& tr, double t, const std::string& what,
+                                   bool angular_acceleration = true) {
+  const double h = 1e-5;
+  const auto s = tr.reference(t), a = tr.reference(t - h), b = tr.reference(t + h);
+  EXPECT_LT(((b.p_W - a.p_W) / (2 * h) - s.v_W).norm(), 1e-6 * (1 + s.v_W.norm())) << what << " t=" << t;
+  EXPECT_LT(((b.v_W - a.v_W) / (2 * h) - s.a_W).norm(), 1e-4 * (1 + s.a_W.norm())) << what << " t=" << t;
+  // d/dt q = q * (0, w/2): compare w with the rotation between neighbours.
+  const Eigen::AngleAxisd aa(Mat3(a.q_WB.toRotationMatrix().transpose() * b.q_WB.toRotationMatrix()));
+  EXPECT_LT((aa.axis() * aa.angle() / (2 * h) - s.w_B).norm(), 1e-5 * (1 + s.w_B.norm())) << what << " t=" << t;
+  if (angular_acceleration) {
+    EXPECT_LT(((b.w_B - a.w_B) / (2 * h) - s.w_dot_B).norm(), 2e-3 * (1 + s.w_dot_B.norm())) << what << " t=" << t;
+  }
+}
+
 }  // namespace
 
 // The reference's derivatives are those of its own position and attitude.
 TEST(Trajectories, DerivativesAreConsistent) {
   for (const auto& p : profile_names()) {
     const auto tr = make(p, 4.0, 3, is_agile(p) ? 12.0 : 0.0);
-    for (double t = 0.37; t < 3.9; t += 0.61) {
-      const double h = 1e-5;
-      const auto s = tr.reference(t), a = tr.reference(t - h), b = tr.reference(t + h);
-      EXPECT_LT(((b.p_W - a.p_W) / (2 * h) - s.v_W).norm(), 1e-6 * (1 + s.v_W.norm())) << p << " t=" << t;
-      EXPECT_LT(((b.v_W - a.v_W) / (2 * h) - s.a_W).norm(), 1e-4 * (1 + s.a_W.norm())) << p << " t=" << t;
-      // d/dt q = q * (0, w/2): compare w with the rotation between neighbours.
-      const Eigen::AngleAxisd aa(Mat3(a.q_WB.toRotationMatrix().transpose() * b.q_WB.toRotationMatrix()));
-      EXPECT_LT((aa.axis() * aa.angle() / (2 * h) - s.w_B).norm(), 1e-5 * (1 + s.w_B.norm())) << p << " t=" << t;
-      EXPECT_LT(((b.w_B - a.w_B) / (2 * h) - s.w_dot_B).norm(), 2e-3 * (1 + s.w_dot_B.norm())) << p << " t=" << t;
-    }
+    for (double t = 0.37; t < 3.9; t += 0.61) expect_consistent_derivatives(tr, t, p);
   }
 }
 
@@ -84,14 +91,7 @@ TEST(Trajectories, RestPhasesHoldStillAndKeepThePeak) {
       EXPECT_LT((tr.reference(0.0).p_W - Vec3(1, 2, 3)).norm(), 1e-9) << p;
       EXPECT_NEAR(motion_stats(tr.reference, D, 1e-3).ang_max, W, 2e-3 * W) << p << " W=" << W;
       // Through the ease in and out (0.4 to 0.6 s, 1.4 to 1.6 s): the reference's derivatives.
-      for (double t : {0.43, 0.52, 0.58, 1.45, 1.53}) {
-        const double h = 1e-5;
-        const auto s = tr.reference(t), a = tr.reference(t - h), b = tr.reference(t + h);
-        EXPECT_LT(((b.p_W - a.p_W) / (2 * h) - s.v_W).norm(), 1e-6 * (1 + s.v_W.norm())) << p << " t=" << t;
-        EXPECT_LT(((b.v_W - a.v_W) / (2 * h) - s.a_W).norm(), 1e-4 * (1 + s.a_W.norm())) << p << " t=" << t;
-        const Eigen::AngleAxisd aa(Mat3(a.q_WB.toRotationMatrix().transpose() * b.q_WB.toRotationMatrix()));
-        EXPECT_LT((aa.axis() * aa.angle() / (2 * h) - s.w_B).norm(), 1e-5 * (1 + s.w_B.norm())) << p << " t=" << t;
-      }
+      for (double t : {0.43, 0.52, 0.58, 1.45, 1.53}) expect_consistent_derivatives(tr, t, p, false);
     }
   }
   // Rest 0 is the profile itself.
