@@ -154,12 +154,35 @@ void Pipeline::collect_angular() {
     for (const auto& pm : efe_->take_flow_patches()) smoother_->add(pm);
   }
   for (const auto& e : efe_->take_estimates()) {
+    if (!camera_started_) release_radar(e.t);
     front_ang_.push_back(e);
     ++sum_.angular_estimates;
     w_latest_ = e.value;
     w_latest_cov_ = e.cov;
     // Tightly coupled, the flows above carry this information already.
     if (smoother_ && !tight_) smoother_->add(efe_->angular_measurement(e));
+    camera_started_ = true;
+  }
+  if (camera_started_) release_radar(std::numeric_limits<TimeNs>::max());
+}
+
+void Pipeline::add_radar(RadarVelocityMeasurement m) {
+  const bool hold = efe_ && !camera_started_ && options_.events.still.enabled;
+  if (!hold) {
+    smoother_->add(m);
+    return;
+  }
+  held_radar_.push_back(std::move(m));
+  // Held at most as long as the front-end keeps quiet slices for its first estimates.
+  const TimeNs span = s_to_ns(options_.events.still.backfill_slices / options_.events.output_rate_hz);
+  release_radar(held_radar_.back().t - span);
+}
+
+// Hands the held radar measurements stamped at or before up_to to the smoother, oldest first.
+void Pipeline::release_radar(TimeNs up_to) {
+  while (!held_radar_.empty() && held_radar_.front().t <= up_to) {
+    smoother_->add(held_radar_.front());
+    held_radar_.pop_front();
   }
 }
 
@@ -242,7 +265,7 @@ void Pipeline::feed_scan(const RadarScan& scan) {
       const DopplerScanMeasurement dm = doppler_measurement(scan, r, rc);
       if (!dm.points.empty()) smoother_->add(dm);
     } else if (smoother_) {
-      smoother_->add(velocity_measurement(scan, r, rc));
+      add_radar(velocity_measurement(scan, r, rc));
     }
   } else {
     sum_.last_scan_refusal = r.reason;
@@ -319,6 +342,7 @@ void Pipeline::finish() {
     collect_angular();
     sum_.events_seconds += seconds_since(t0);
   }
+  if (smoother_) release_radar(std::numeric_limits<TimeNs>::max());
   drain_smoother(true);
 }
 

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <deque>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -207,6 +208,12 @@ class Pipeline {
   TwistEstimate output_sample(TwistEstimate e) const;
   void add_velocity_error(const Vec3& v, Mat3& cov) const;
   void lever_arm_rate(Vec3& w, Mat3& Sw) const;
+  // A start at rest: the event front-end writes its first still estimates only once it has seen
+  // texture, up to a second later. The radar's measurements wait for them (held_radar_), so that
+  // the smoother's window has not moved past them; they go in, in time order, with the front-end's
+  // first estimates, or once they are older than that second.
+  void add_radar(RadarVelocityMeasurement m);
+  void release_radar(TimeNs up_to);
 
 
   EstimatorOptions options_;
@@ -236,6 +243,8 @@ class Pipeline {
   std::optional<MountYawCalibrator> mount_yaw_;  // calibrate_mount_yaw
   std::optional<TimeNs> last_imu_t_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
+  std::deque<RadarVelocityMeasurement> held_radar_;
+  bool camera_started_ = false;  // the event front-end has written an estimate
   std::vector<TwistEstimate> twist_;
   EstimatorSummary sum_;
 };
