@@ -25,6 +25,7 @@
 #include "twist/eval/plot.h"
 #include "twist/frames.h"
 #include "twist/gen/sequence_gen.h"
+#include "twist/gen/trajectories.h"
 #include "twist/io/events.h"
 #include "twist/io/sequence.h"
 #include "twist/sim/world.h"
@@ -245,9 +246,7 @@ int stress(const fs::path& out, const StressOptions& so, bool quiet) {
         ensure_sequence(g, seq, quiet);
         const auto gt = io::read_groundtruth_csv(seq / "groundtruth.csv");
         StressCell c;
-        c.mean_w = 0;
-        for (const auto& x : gt) c.mean_w += x.w_B.norm();
-        c.mean_w /= std::max<std::size_t>(gt.size(), 1);
+        c.mean_w = gen::motion_stats(gt).ang_mean;
         est::EstimatorOptions base;
         base.progress = false;
         const auto r = run(seq, out / "est" / name / "default", base, gt);
