@@ -100,8 +100,7 @@ PatchSums patch_sums(const Rows& R, int k, const std::vector<double>& W) {
 
 // rho_k minimising sum_k W (b^T w + rho a - y)^2 (+ prior_h (rho - prior_m)^2); elim_k when
 // the patch constrains rho (h_k > 0 relative to its rows).
-void solve_rho(const Rows& R, const std::vector<double>& W, State& st,
-               const std::vector<std::uint8_t>* use = nullptr) {
+void solve_rho(const Rows& R, const std::vector<double>& W, State& st) {
   const int K = R.patches();
   st.rho.assign(static_cast<std::size_t>(K), 0.0);
   st.elim.assign(static_cast<std::size_t>(K), 0);
@@ -109,12 +108,11 @@ void solve_rho(const Rows& R, const std::vector<double>& W, State& st,
     double h = R.prior_h, q = R.prior_h * R.prior_m, hb = 0;
     for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
       const int i = R.groups.order[j];
-      if (use && !(*use)[i]) continue;
       h += W[i] * R.a[i] * R.a[i];
       q += W[i] * R.a[i] * (R.y[i] - R.b[i].dot(st.w));
       hb += W[i] * R.b[i].squaredNorm();
     }
-    if (h > 1e-20 * hb && h > 0) {  // PatchSums::eliminates, on the rows in `use`
+    if (h > 1e-20 * hb && h > 0) {  // PatchSums::eliminates
       st.elim[k] = 1;
       st.rho[k] = q / h;
     }
@@ -124,7 +122,7 @@ void solve_rho(const Rows& R, const std::vector<double>& W, State& st,
 // rho_k robustly for a given w (before any weights exist): each row alone gives
 // rho_i = (y_i - b_i^T w) / a_i; take their median. Unweighted on purpose: an outlying flow
 // is a leverage point (large |a_i| / sigma_i), which would own a weighted median.
-void robust_rho(const Rows& R, State& st, const std::vector<std::uint8_t>* use = nullptr) {
+void robust_rho(const Rows& R, State& st) {
   const int K = R.patches();
   st.rho.assign(static_cast<std::size_t>(K), 0.0);
   st.elim.assign(static_cast<std::size_t>(K), 0);
@@ -134,7 +132,6 @@ void robust_rho(const Rows& R, State& st, const std::vector<std::uint8_t>* use =
     double hb = 0, h = 0;
     for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
       const int i = R.groups.order[j];
-      if (use && !(*use)[i]) continue;
       const double wi = 1.0 / R.var0[i];
       h += wi * R.a[i] * R.a[i];
       hb += wi * R.b[i].squaredNorm();
@@ -168,43 +165,86 @@ bool solve_w(const Rows& R, const std::vector<double>& W, Vec3& w, Mat3& H, doub
   return w.allFinite();
 }
 
-// Least median of |e| over a strided subset of rows (whole patches kept together).
-double lmeds_score(const Rows& R, const Vec3& w, const std::vector<std::uint8_t>& subset,
-                   std::vector<double>& scratch) {
-  State st;
-  st.w = w;
-  robust_rho(R, st, &subset);
-  scratch.clear();
-  const int K = R.patches();
-  for (int k = 0; k < K; ++k) {
-    for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
-      const int i = R.groups.order[j];
-      if (!subset[i]) continue;
-      const double r = R.b[i].dot(w) + st.rho[k] * R.a[i] - R.y[i];
-      scratch.push_back(std::abs(r) / std::sqrt(R.var0[i]));
+// The LMedS score of a hypothesis w: the median over a strided subset of rows (every
+// stride-th in patch order, at most ransac_score_flows; whole patches kept together) of
+//   |e_i| = |b_i^T w + rho_k a_i - y_i| / sqrt(var0_i),
+// rho_k the median of the patch's per-row depths (robust_rho on the subset). A search scores
+// its 40 hypotheses on the same rows, so what does not depend on w is found once: the rows by
+// patch and which patches constrain rho. A hypothesis only has to beat the best so far: its
+// score is below `best` iff more than half of its |e_i| are, and that count is cheaper than the
+// median, which is then taken only for the winners (the same value, bit for bit).
+class LmedsScorer {
+ public:
+  LmedsScorer(const Rows& R, const AngularSolveOptions& o) : R_(R) {
+    const std::size_t n = R.size();
+    const std::size_t stride =
+        n > static_cast<std::size_t>(o.ransac_score_flows) ? (n + o.ransac_score_flows - 1) / o.ransac_score_flows : 1;
+    std::vector<std::uint8_t> subset(n, 0);
+    for (std::size_t j = 0; j < n; j += stride) subset[R.groups.order[j]] = 1;
+    const int K = R.patches();
+    start_.push_back(0);
+    for (int k = 0; k < K; ++k) {
+      double hb = 0, h = 0;
+      bool any_a = false;
+      for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
+        const int i = R.groups.order[j];
+        if (!subset[i]) continue;
+        rows_.push_back(i);
+        const double wi = 1.0 / R.var0[i];
+        h += wi * R.a[i] * R.a[i];
+        hb += wi * R.b[i].squaredNorm();
+        any_a = any_a || R.a[i] != 0.0;
+      }
+      start_.push_back(static_cast<int>(rows_.size()));
+      elim_.push_back(h > 1e-20 * hb && h > 0 && any_a);  // robust_rho's test, on the subset
     }
+    e_.resize(rows_.size());
   }
-  if (scratch.empty()) return std::numeric_limits<double>::infinity();
-  return kth_smallest(scratch.data(), scratch.size(), scratch.size() / 2);
-}
 
-// The rows that score a hypothesis: every stride-th in patch order, at most ransac_score_flows.
-std::vector<std::uint8_t> scoring_subset(const Rows& R, const AngularSolveOptions& o) {
-  const std::size_t n = R.size();
-  std::vector<std::uint8_t> subset(n, 0);
-  const std::size_t stride =
-      n > static_cast<std::size_t>(o.ransac_score_flows) ? (n + o.ransac_score_flows - 1) / o.ransac_score_flows : 1;
-  for (std::size_t j = 0; j < n; j += stride) subset[R.groups.order[j]] = 1;
-  return subset;
-}
+  // The score at w, or +inf when it is not below `best` (or no row scores).
+  double operator()(const Vec3& w, double best = std::numeric_limits<double>::infinity()) {
+    if (rows_.empty()) return std::numeric_limits<double>::infinity();
+    const Rows& R = R_;
+    for (std::size_t k = 0; k + 1 < start_.size(); ++k) {
+      double rho = 0.0;
+      if (elim_[k]) {
+        cand_.clear();
+        for (int j = start_[k]; j < start_[k + 1]; ++j) {
+          const int i = rows_[j];
+          if (R.a[i] != 0.0) cand_.push_back((R.y[i] - R.b[i].dot(w)) / R.a[i]);
+        }
+        rho = kth_smallest(cand_.data(), cand_.size(), cand_.size() / 2);
+      }
+      for (int j = start_[k]; j < start_[k + 1]; ++j) {
+        const int i = rows_[j];
+        const double r = R.b[i].dot(w) + rho * R.a[i] - R.y[i];
+        e_[j] = std::abs(r) / std::sqrt(R.var0[i]);
+      }
+    }
+    const std::size_t m = e_.size(), half = m / 2;
+    if (best < std::numeric_limits<double>::infinity()) {
+      std::size_t below = 0;
+      for (std::size_t j = 0; j < m; ++j) below += e_[j] < best;
+      if (below <= half) return std::numeric_limits<double>::infinity();
+    }
+    return kth_smallest(e_.data(), m, half);
+  }
+
+ private:
+  const Rows& R_;
+  std::vector<int> rows_;          // the scoring rows, by patch
+  std::vector<int> start_;         // K + 1 offsets into rows_
+  std::vector<std::uint8_t> elim_; // the patch's rho is its median depth (else 0)
+  std::vector<double> cand_, e_;
+};
 
 // Random minimal sets: 3 rows, or (when rho is eliminated) 3 patches of 2 rows each, whose
 // pair (i, j) gives (a_j b_i - a_i b_j)^T w = a_j y_i - a_i y_j free of rho.
 // The warm start w_prev is scored first; when its score is within ransac_skip_ratio of
 // prev_score (the previous solve's own score on its rows), it still fits and the hypotheses
 // are not drawn: a failed warm start scores several times worse (its median row is an outlier).
-bool ransac_start(const Rows& R, const AngularSolveOptions& o, const Vec3* w_prev, double prev_score,
-                  Vec3& w_out, bool& searched) {
+bool ransac_start(const Rows& R, const AngularSolveOptions& o, LmedsScorer& lmeds_score, const Vec3* w_prev,
+                  double prev_score, Vec3& w_out, bool& searched) {
   searched = false;
   const std::size_t n = R.size();
   const int K = R.patches();
@@ -215,12 +255,10 @@ bool ransac_start(const Rows& R, const AngularSolveOptions& o, const Vec3* w_pre
     if (R.groups.start[k + 1] - R.groups.start[k] >= 2) multi.push_back(k);
   if (any_a && multi.size() < 3) return false;
 
-  const std::vector<std::uint8_t> subset = scoring_subset(R, o);
   std::mt19937 rng(o.seed);
-  std::vector<double> scratch;
   double best = std::numeric_limits<double>::infinity();
   if (w_prev && w_prev->allFinite()) {
-    best = lmeds_score(R, *w_prev, subset, scratch);
+    best = lmeds_score(*w_prev);
     w_out = *w_prev;
     if (o.ransac_skip_ratio > 0 && best <= o.ransac_skip_ratio * prev_score) return std::isfinite(best);
   }
@@ -265,7 +303,7 @@ bool ransac_start(const Rows& R, const AngularSolveOptions& o, const Vec3* w_pre
     if (lu.rank() < 3 || !(std::abs(lu.determinant()) > 1e-12 * M.rowwise().norm().prod())) continue;
     const Vec3 w = lu.solve(rhs);
     if (!w.allFinite()) continue;
-    const double score = lmeds_score(R, w, subset, scratch);
+    const double score = lmeds_score(w, best);
     if (score < best) {
       best = score;
       w_out = w;
@@ -340,13 +378,13 @@ class Irls {
  public:
   Irls(const Rows& R, const AngularSolveOptions& o)
       : R_(R), o_(o), n_(R.size()), K_(R.patches()), c_(o.loss_scale),
-        var_(n_), r_(n_), e_(n_), W_(n_), in_(n_, 1), info_(n_, 1) {}
+        var_(n_), r_(n_), e_(n_), W_(n_), in_(n_, 1), info_(n_, 1), lmeds_(R, o) {}
 
   AngularSolveResult run(const Vec3* w_prev, double prev_score) {
     bool searched = false;
     if (o_.ransac_hypotheses > 0 || w_prev) {
       Vec3 w0;
-      if (ransac_start(R_, o_, w_prev, prev_score, w0, searched)) {
+      if (ransac_start(R_, o_, lmeds_, w_prev, prev_score, w0, searched)) {
         st_.w = w0;
         robust_rho(R_, st_);
         have_ = robust_start_ = true;
@@ -364,10 +402,7 @@ class Irls {
     studentise();
     AngularSolveResult res = result(it);
     res.searched = searched;
-    if (o_.ransac_skip_ratio > 0) {
-      std::vector<double> scratch;
-      res.score = lmeds_score(R_, st_.w, scoring_subset(R_, o_), scratch);
-    }
+    if (o_.ransac_skip_ratio > 0) res.score = lmeds_(st_.w);
     return res;
   }
 
@@ -549,6 +584,7 @@ class Irls {
   Mat3 H_ = Mat3::Zero();      // normal matrix of the last solve
   std::vector<double> var_, r_, e_, W_, tmp_;
   std::vector<std::uint8_t> in_, info_;
+  LmedsScorer lmeds_;
 };
 
 }  // namespace
