@@ -19,8 +19,9 @@ twist_module(NAME twist_radar    DIR ${CMAKE_CURRENT_SOURCE_DIR}/radar    DEPS t
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/radar/radar_scan.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 endif()
-# event front-end: SAE, normal flow, angular velocity (DESIGN 2.2)
-twist_module(NAME twist_events   DIR ${CMAKE_CURRENT_SOURCE_DIR}/events   DEPS twist_core twist_options)
+# event front-end: SAE, normal flow, angular velocity (DESIGN 2.2); its solves may run on a thread
+find_package(Threads REQUIRED)
+twist_module(NAME twist_events   DIR ${CMAKE_CURRENT_SOURCE_DIR}/events   DEPS twist_core twist_options Threads::Threads)
 # back-end: B-splines and the fixed-lag smoother (DESIGN 2.3)
 twist_module(NAME twist_backend  DIR ${CMAKE_CURRENT_SOURCE_DIR}/backend  DEPS twist_core Ceres::ceres twist_options)
 # pipeline: front-ends and smoother over a sequence

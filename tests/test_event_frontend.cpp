@@ -315,6 +315,57 @@ TEST(EventFrontEnd, ChunkingDoesNotChangeTheEstimates) {
   }
 }
 
+// The solve thread only moves the solves: fed the same stream (translation, radar velocities
+// set between chunks, estimates taken as they come), it must give the inline estimates and
+// counts exactly, whatever the threads' timing.
+TEST(EventFrontEnd, SolveThreadGivesTheInlineEstimatesBitForBit) {
+  const auto calib = test_camera(mount(true));
+  const auto& events = translation_events();
+  auto run = [&](bool thread, std::vector<VectorEstimate>& got) {
+    EventFrontEndOptions o;
+    o.solve_thread = thread;
+    EventFrontEnd fe(calib, o);
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<std::size_t> len(0, 20000);
+    TimeNs next_v = kT0;
+    for (std::size_t i = 0; i < events.size();) {
+      if (events[i].t >= next_v) {
+        fe.set_linear_velocity(events[i].t, kTrV);
+        next_v += 50'000'000;
+      }
+      std::size_t n = std::min(len(rng), events.size() - i);
+      while (n > 1 && events[i + n - 1].t >= next_v) --n;  // the velocity lands on time
+      fe.add_events(events.data() + i, n);
+      i += n;
+      if (rng() % 3 == 0) {
+        const auto part = fe.take_estimates();
+        got.insert(got.end(), part.begin(), part.end());
+      }
+    }
+    fe.flush();
+    const auto rest = fe.take_estimates();
+    got.insert(got.end(), rest.begin(), rest.end());
+    return fe.stats();
+  };
+  std::vector<VectorEstimate> a, b;
+  const EventFrontEndStats sa = run(false, a), sb = run(true, b);
+  ASSERT_GE(a.size(), 15u);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].t, b[k].t);
+    EXPECT_EQ(a[k].value, b[k].value);
+    EXPECT_EQ(a[k].cov, b[k].cov);
+  }
+  EXPECT_EQ(sa.estimates, sb.estimates);
+  EXPECT_EQ(sa.slices, sb.slices);
+  EXPECT_EQ(sa.warm_starts_kept, sb.warm_starts_kept);
+  EXPECT_EQ(sa.still_estimates, sb.still_estimates);
+  EXPECT_EQ(sa.fits_ok, sb.fits_ok);
+  EXPECT_EQ(sa.last_refusal, sb.last_refusal);
+  const Stats s = compare(b, kTrW);  // and they are the estimates of the motion
+  EXPECT_LT(s.mean_err, 0.05 * kTrW.norm());
+}
+
 TEST(EventFrontEnd, OutputRateBudgetAndTimeOffset) {
   auto calib = test_camera(mount(false));
   calib.time_offset_ns = 2500;  // camera stamps + 2.5 us = body clock

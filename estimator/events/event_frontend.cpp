@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "solve_worker.h"
 #include "twist/error.h"
 #include "twist/frames.h"
 
@@ -35,7 +36,17 @@ EventFrontEnd::EventFrontEnd(const CameraCalibration& camera, const EventFrontEn
       period_ns_(std::max<TimeNs>(1, s_to_ns(1.0 / options.output_rate_hz))),
       patches_x_((camera.width + options.patch_size_px - 1) / options.patch_size_px),
       delay_ns_(options.fit_delay_ns),
-      T_B_C_(camera.T_B_S) {}
+      T_B_C_(camera.T_B_S) {
+  // A window's job is about 100 kB: 64 of them bound the memory of a solve thread behind.
+  if (opt_.solve_thread)
+    worker_ = std::make_unique<detail::SolveWorker<SolveJob>>([this](SolveJob& j) { run_solve(j); }, 64);
+}
+
+EventFrontEnd::~EventFrontEnd() = default;
+
+void EventFrontEnd::sync() const {
+  if (worker_) worker_->wait();
+}
 
 void EventFrontEnd::set_linear_velocity(TimeNs t, const Vec3& v_B) {
   if (!v_B.allFinite()) throw InputError("linear velocity", std::to_string(t), "not finite");
@@ -44,10 +55,10 @@ void EventFrontEnd::set_linear_velocity(TimeNs t, const Vec3& v_B) {
 
 // v_C = R_BC^T (v_B + w_B x t_BC) from the latest v_B if it is recent enough (w_B the latest
 // estimate, zero before the first), else v_C = 0: rotation only.
-Vec3 EventFrontEnd::camera_velocity(TimeNs t_body) const {
-  if (!v_B_ || std::abs(ns_to_s(t_body - v_B_->first)) > opt_.velocity_timeout_ns / 1e9) return Vec3::Zero();
+Vec3 EventFrontEnd::camera_velocity(TimeNs t_body, const std::optional<std::pair<TimeNs, Vec3>>& v_B) const {
+  if (!v_B || std::abs(ns_to_s(t_body - v_B->first)) > opt_.velocity_timeout_ns / 1e9) return Vec3::Zero();
   const Vec3 w = w_B_ ? *w_B_ : Vec3::Zero();
-  return sensor_velocity(R_BC_, t_BC_, v_B_->second, w);
+  return sensor_velocity(R_BC_, t_BC_, v_B->second, w);
 }
 
 void EventFrontEnd::add_events(const Event* ev, std::size_t n) {
@@ -180,15 +191,25 @@ void EventFrontEnd::solve(std::size_t index) {
   ++stats_.slices;
   const std::size_t first =
       index + 1 >= static_cast<std::size_t>(opt_.solve_slices) ? index + 1 - opt_.solve_slices : 0;
-  solve_flows_.clear();
+  SolveJob job;
   for (std::size_t j = first; j <= index; ++j)
-    solve_flows_.insert(solve_flows_.end(), slices_[j].flows.begin(), slices_[j].flows.end());
+    job.flows.insert(job.flows.end(), slices_[j].flows.begin(), slices_[j].flows.end());
+  job.t_mid = (slices_[first].start + s.start + period_ns_) / 2 + offset_ns_;
+  for (std::size_t j = first; j <= index; ++j) job.events += static_cast<double>(slices_[j].events);
+  job.seconds = ns_to_s(static_cast<TimeNs>(index - first + 1) * period_ns_);
+  job.v_B = v_B_;
+  if (worker_) {
+    worker_->push(std::move(job));
+  } else {
+    run_solve(job);
+  }
+}
 
-  const TimeNs t_mid = (slices_[first].start + s.start + period_ns_) / 2 + offset_ns_;
-  double window_events = 0;
-  for (std::size_t j = first; j <= index; ++j) window_events += static_cast<double>(slices_[j].events);
-  const double window_s = ns_to_s(static_cast<TimeNs>(index - first + 1) * period_ns_);
-  const Vec3 v_C = camera_velocity(t_mid);
+void EventFrontEnd::run_solve(SolveJob& job) {
+  solve_flows_.swap(job.flows);
+  const TimeNs t_mid = job.t_mid;
+  const double window_events = job.events, window_s = job.seconds;
+  const Vec3 v_C = camera_velocity(t_mid, job.v_B);
   Vec3 w_C_prev;
   const Vec3* w_init = nullptr;
   if (opt_.warm_start && w_B_) {
@@ -322,16 +343,19 @@ void EventFrontEnd::flush() {
   stats_.fits_dropped_at_end += pending_.size();
   pending_.clear();
   solve_ready(last_t_, true);
+  sync();
   if (!held_.empty()) decide_start();
 }
 
 std::size_t EventFrontEnd::buffered() const {
+  sync();  // the jobs queued hold flows too
   std::size_t n = pending_.size();
   for (const auto& s : slices_) n += s.flows.size();
   return n;
 }
 
 std::vector<VectorEstimate> EventFrontEnd::take_estimates() {
+  sync();
   std::vector<VectorEstimate> r;
   r.swap(out_);
   return r;

@@ -17,6 +17,7 @@ AngularVelocityMeasurement EventFrontEnd::angular_measurement(const VectorEstima
 }
 
 std::vector<NormalFlowPatchMeasurement> EventFrontEnd::take_flow_patches() {
+  sync();
   if (stats_.estimates <= solves_handed_) return {};
   // A solve's window repeats the flows of the slices before its newest: each flow goes once.
   solves_handed_ = stats_.estimates;

@@ -139,6 +139,7 @@ const io::Fields<EventFrontEndOptions>& EventFrontEndOptions::fields() {
       .value("warm_start", &S::warm_start, "", "seed with the previous w")
       .value("consistency_scale", &S::consistency_scale, "", "scale covariances by the estimates' own consistency")
       .time("consistency_time_constant_ns", &S::consistency_time_constant_ns, "its averaging time", gt(0))
+      .value("solve_thread", &S::solve_thread, "", "solves on a second thread (the same estimates, bit for bit)")
       .section("sae", &S::sae, SaeOptions::fields(), "surface of active events")
       .section("plane", &S::plane, PlaneFitOptions::fields(), "local plane fit")
       .section("solver", &S::solver, AngularSolveOptions::fields(), "angular-velocity solve")

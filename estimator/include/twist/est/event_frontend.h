@@ -29,8 +29,10 @@
 #include <deque>
 #include <iosfwd>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "twist/calibration.h"
@@ -93,6 +95,7 @@ struct EventFrontEndOptions {
   bool warm_start = true;            // seed each solve's noise model with the previous w
   bool consistency_scale = true;     // scale covariances by the estimates' own consistency
   TimeNs consistency_time_constant_ns = 500'000'000;  // averaging time of that scale
+  bool solve_thread = false;         // solves on a second thread (the same estimates, bit for bit)
   SaeOptions sae;                    // surface of active events
   PlaneFitOptions plane;             // local plane fit
   AngularSolveOptions solver;        // angular-velocity solve
@@ -120,10 +123,19 @@ struct EventFrontEndStats {
   std::string last_refusal;           // the solver's latest reason for refusing a slice
 };
 
+namespace detail {
+template <class Job>
+class SolveWorker;
+}
+
 class EventFrontEnd {
  public:
   // Throws InputError for a bad calibration or bad options.
   explicit EventFrontEnd(const CameraCalibration& camera, const EventFrontEndOptions& options = {});
+  ~EventFrontEnd();
+  // The solve thread holds this object's address.
+  EventFrontEnd(const EventFrontEnd&) = delete;
+  EventFrontEnd& operator=(const EventFrontEnd&) = delete;
 
   // Events in time order (across calls too); throws InputError naming the event for one that
   // goes back in time or lies outside the sensor.
@@ -137,16 +149,28 @@ class EventFrontEnd {
   // it are refused.
   void flush();
 
+  // With options.solve_thread, the calls below wait for the solves handed off so far (and
+  // rethrow the error of one that threw); add_events returns while they may still run.
+
   // Estimates of w_B (stamped on the body clock: camera stamp + time_offset_ns) since the
   // last call, oldest first.
   std::vector<VectorEstimate> take_estimates();
 
-  const EventFrontEndStats& stats() const { return stats_; }
+  const EventFrontEndStats& stats() const {
+    sync();
+    return stats_;
+  }
   const EventFrontEndOptions& options() const { return opt_; }
   const CameraModel& camera() const { return camera_; }
   // The flows and the result of the latest solve (e.g. for a tightly coupled back-end).
-  const std::vector<FlowMeasurement>& last_flows() const { return solve_flows_; }
-  const AngularSolveResult& last_result() const { return last_; }
+  const std::vector<FlowMeasurement>& last_flows() const {
+    sync();
+    return solve_flows_;
+  }
+  const AngularSolveResult& last_result() const {
+    sync();
+    return last_;
+  }
   // Flows and events held for slices not yet solved (what the memory bound is about).
   std::size_t buffered() const;
 
@@ -169,14 +193,24 @@ class EventFrontEnd {
     std::vector<double> g_px;  // |g| (s/px) of its fits, for the adaptive times
     bool solved = false;
   };
+  // What a solve takes from the fitting half, copied when the window is complete.
+  struct SolveJob {
+    TimeNs t_mid = 0;          // the window's middle (body clock)
+    double events = 0;         // events in the window
+    double seconds = 0;        // its length
+    std::vector<FlowMeasurement> flows;
+    std::optional<std::pair<TimeNs, Vec3>> v_B;  // the linear velocity known then
+  };
   void fit_pending(TimeNs now, bool all);
   void solve_ready(TimeNs now, bool all);
-  void solve(std::size_t index);
+  void solve(std::size_t index);     // hands the window ending at slice index to run_solve
+  void run_solve(SolveJob& job);     // the solve and what follows from it (either thread)
+  void sync() const;                 // waits for the solve thread (no-op without it)
   void adapt_times(std::vector<double>& g_px);
   // A refused window of n events over T seconds ending the slice stamped t (EventStillOptions).
   void quiet(TimeNs t, double n, double T);
   void write_still(TimeNs t, double n, double T);
-  Vec3 camera_velocity(TimeNs t_body) const;
+  Vec3 camera_velocity(TimeNs t_body, const std::optional<std::pair<TimeNs, Vec3>>& v_B) const;
 
   EventFrontEndOptions opt_;
   CameraModel camera_;
@@ -228,6 +262,8 @@ class EventFrontEnd {
   Pose T_B_C_;  // the calibration's extrinsic, handed to the smoother as it is
   std::uint64_t solves_handed_ = 0;  // take_flow_patches: solves seen and the newest flow handed
   TimeNs flows_handed_until_ = std::numeric_limits<TimeNs>::min();
+  // Last: it runs run_solve on the members above, so it is destroyed (joined) first.
+  std::unique_ptr<detail::SolveWorker<SolveJob>> worker_;
 };
 
 // The normal flows of one front-end solve as the smoother's patch measurements: n = g / |g|,
