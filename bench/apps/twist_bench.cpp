@@ -399,14 +399,16 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// The estimator's real-time factor (sequence duration / wall time, default options, one
-// thread) on every twin and on the stress sequences at the sweep's highest rate, with the time
-// of each part; the worst sequence first in the summary line.
+// The estimator's real-time factor (sequence duration / wall time, default options) on every
+// twin and on the stress sequences at the sweep's highest rate, with the time of each part: on
+// one thread (events.solve_thread false, the one core) and with the event front-end's
+// solves on a second thread (the default); the worst sequence of each in the summary lines.
 void realtime_table(const fs::path& out, double duration, double stress_rate, bool quiet, std::ostream& md) {
   struct Row {
     std::string name;
-    est::EstimatorSummary s;
+    est::EstimatorSummary one, two;
   };
+  auto factor = [](const est::EstimatorSummary& s) { return s.sequence_seconds / s.wall_seconds; };
   std::vector<std::pair<std::string, gen::GenOptions>> seqs;
   for (const Twin& q : twins()) seqs.emplace_back(q.name, twin_options(q, duration));
   for (const char* p : {"flip", "spin", "random"}) seqs.emplace_back(stress_name(p, stress_rate), stress_options(p, stress_rate, 1.0));
@@ -416,21 +418,32 @@ void realtime_table(const fs::path& out, double duration, double stress_rate, bo
     ensure_sequence(g, seq, quiet);
     est::EstimatorOptions o;
     o.progress = false;
-    rows.push_back({name, est::run_estimator(seq, out / "est" / name / "speed", o)});
-    if (!quiet) std::cout << "  " << name << ": " << cell(rows.back().s.sequence_seconds / rows.back().s.wall_seconds) << "x real time\n";
+    Row r{name, {}, {}};
+    o.events.solve_thread = false;
+    r.one = est::run_estimator(seq, out / "est" / name / "speed", o);
+    o.events.solve_thread = true;
+    r.two = est::run_estimator(seq, out / "est" / name / "speed", o);
+    rows.push_back(r);
+    if (!quiet)
+      std::cout << "  " << name << ": " << cell(factor(r.one)) << "x real time on one thread, " << cell(factor(r.two))
+                << "x on two\n";
   }
-  md << "\n## Real-time factor per sequence\n\nDefault options, one thread; twins " << duration
-     << " s, stress sequences 1 s at " << stress_rate << " rad/s peak.\n\n"
-     << "| sequence | events | wall (s) | real-time factor | events (s) | smoother (s) | radar (s) |\n|---|---|---|---|---|---|---|\n";
-  const Row* worst = nullptr;
+  md << "\n## Real-time factor per sequence\n\nDefault options; twins " << duration << " s, stress sequences 1 s at "
+     << stress_rate << " rad/s peak. One thread: `events.solve_thread: false`; two: the event front-end's solves on a "
+     << "second thread (the default; the same estimates).\n\n"
+     << "| sequence | events | wall (s), 1 thread | real-time factor, 1 thread | events (s) | smoother (s) | radar (s) "
+        "| wall (s), 2 threads | real-time factor, 2 threads |\n|---|---|---|---|---|---|---|---|---|\n";
+  const Row *worst1 = nullptr, *worst2 = nullptr;
   for (const Row& r : rows) {
-    const double f = r.s.sequence_seconds / r.s.wall_seconds;
-    if (!worst || f < worst->s.sequence_seconds / worst->s.wall_seconds) worst = &r;
-    md << "| " << r.name << " | " << r.s.events << " | " << cell(r.s.wall_seconds) << " | " << cell(f) << "x | "
-       << cell(r.s.events_seconds) << " | " << cell(r.s.smoother_seconds) << " | " << cell(r.s.radar_seconds) << " |\n";
+    if (!worst1 || factor(r.one) < factor(worst1->one)) worst1 = &r;
+    if (!worst2 || factor(r.two) < factor(worst2->two)) worst2 = &r;
+    md << "| " << r.name << " | " << r.one.events << " | " << cell(r.one.wall_seconds) << " | " << cell(factor(r.one))
+       << "x | " << cell(r.one.events_seconds) << " | " << cell(r.one.smoother_seconds) << " | " << cell(r.one.radar_seconds)
+       << " | " << cell(r.two.wall_seconds) << " | " << cell(factor(r.two)) << "x |\n";
   }
-  if (worst)
-    md << "\nWorst: " << worst->name << " at " << cell(worst->s.sequence_seconds / worst->s.wall_seconds) << "x real time.\n";
+  if (worst1)
+    md << "\nWorst: " << worst1->name << " at " << cell(factor(worst1->one)) << "x real time on one thread, "
+       << worst2->name << " at " << cell(factor(worst2->two)) << "x on two.\n";
 }
 
 int speed(const fs::path& out, int repeats, bool sequences, double duration, double stress_rate, bool quiet) {
@@ -464,7 +477,7 @@ int speed(const fs::path& out, int repeats, bool sequences, double duration, dou
      << "| radar front-end, time per scan | " << cell(median(radar_us)) << " us |\n"
      << "| event front-end throughput | " << cell(median(ev_rate) / 1e6) << " M events/s |\n"
      << "| back-end, time per update | " << cell(median(upd_ms)) << " ms |\n"
-     << "| estimator real-time factor | " << cell(median(rtf)) << "x |\n"
+     << "| estimator real-time factor (default options: two threads) | " << cell(median(rtf)) << "x |\n"
      << "| simulator: frames rendered per second (render + read back) | " << cell(median(fps)) << " |\n"
      << "| simulator: radar rays per second | " << cell(median(rays) / 1e6) << " M |\n"
      << "| simulator: real-time factor of twist-gen | " << cell(median(gen_rtf)) << "x |\n";

@@ -95,7 +95,8 @@ struct EventFrontEndOptions {
   bool warm_start = true;            // seed each solve's noise model with the previous w
   bool consistency_scale = true;     // scale covariances by the estimates' own consistency
   TimeNs consistency_time_constant_ns = 500'000'000;  // averaging time of that scale
-  bool solve_thread = false;         // solves on a second thread (the same estimates, bit for bit)
+  bool solve_thread = true;          // solves on a second thread (the same estimates, bit for bit;
+                                     // false: one thread, e.g. for a core of its own)
   SaeOptions sae;                    // surface of active events
   PlaneFitOptions plane;             // local plane fit
   AngularSolveOptions solver;        // angular-velocity solve
