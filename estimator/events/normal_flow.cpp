@@ -84,10 +84,14 @@ std::optional<NormalFlow> fit_plane_points(const double* dx, const double* dy, c
     const int pairs = (n - 1) * (n - 2) / 2;
     const int stride = pairs > o.max_hypotheses ? (pairs + o.max_hypotheses - 1) / o.max_hypotheses : 1;
     double ha[kMaxHypotheses], hb[kMaxHypotheses], hc[kMaxHypotheses];
-    int nh = 0, k = 0;
+    int nh = 0, skip = 0;  // every stride-th pair (a countdown: a division per pair cost more than the pair)
     for (int i = 1; i < n && nh < kMaxHypotheses; ++i) {
-      for (int j = i + 1; j < n && nh < kMaxHypotheses; ++j, ++k) {
-        if (k % stride) continue;
+      for (int j = i + 1; j < n && nh < kMaxHypotheses; ++j) {
+        if (skip > 0) {
+          --skip;
+          continue;
+        }
+        skip = stride - 1;
         const double x1 = dx[i] - dx[0], y1 = dy[i] - dy[0], t1 = tau[i] - tau[0];
         const double x2 = dx[j] - dx[0], y2 = dy[j] - dy[0], t2 = tau[j] - tau[0];
         const double det = x1 * y2 - x2 * y1;
