@@ -28,12 +28,32 @@ namespace detail {
 PatchGroups group_by_patch(const FlowMeasurement* f, std::size_t n) {
   PatchGroups g;
   g.order.resize(n);
-  std::iota(g.order.begin(), g.order.end(), 0);
-  std::stable_sort(g.order.begin(), g.order.end(),
-                   [&](int a, int b) { return f[a].patch < f[b].patch; });
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i == 0 || f[g.order[i]].patch != f[g.order[i - 1]].patch)
-      g.start.push_back(static_cast<int>(i));
+  if (n == 0) {
+    g.start.push_back(0);
+    return g;
+  }
+  // A counting sort over the patch ids (stable, the order of a stable sort by patch) when they
+  // span a small range, as the image's patches do; a comparison sort otherwise.
+  int lo = f[0].patch, hi = f[0].patch;
+  for (std::size_t i = 1; i < n; ++i) {
+    lo = std::min(lo, f[i].patch);
+    hi = std::max(hi, f[i].patch);
+  }
+  const std::size_t range = static_cast<std::size_t>(static_cast<long long>(hi) - lo) + 1;
+  if (range <= 4 * n + 64) {
+    std::vector<int> count(range + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++count[static_cast<std::size_t>(f[i].patch - lo) + 1];
+    for (std::size_t p = 0; p < range; ++p) {
+      if (count[p + 1] > 0) g.start.push_back(count[p]);
+      count[p + 1] += count[p];
+    }
+    for (std::size_t i = 0; i < n; ++i) g.order[static_cast<std::size_t>(count[static_cast<std::size_t>(f[i].patch - lo)]++)] = static_cast<int>(i);
+  } else {
+    std::iota(g.order.begin(), g.order.end(), 0);
+    std::stable_sort(g.order.begin(), g.order.end(), [&](int a, int b) { return f[a].patch < f[b].patch; });
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == 0 || f[g.order[i]].patch != f[g.order[i - 1]].patch) g.start.push_back(static_cast<int>(i));
+    }
   }
   g.start.push_back(static_cast<int>(n));
   return g;
