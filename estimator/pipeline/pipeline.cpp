@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -155,6 +156,8 @@ namespace {
 // The body-clock merge of the sequence's streams, as the Pipeline contract asks: the events
 // before each scan, then the scan (a scan goes before the events of its own instant). Both
 // streams are read as they are fed; drain() takes the outputs after every feed.
+constexpr std::size_t kReadEvents = 1 << 14;
+
 template <class Drain>
 void feed_sequence(Pipeline& pipe, const SequenceStreams& in, bool radar, bool events, const SequenceInfo& info,
                    const EstimatorOptions& opt, Progress& progress, Drain drain) {
@@ -167,7 +170,9 @@ void feed_sequence(Pipeline& pipe, const SequenceStreams& in, bool radar, bool e
   while (true) {
     if (!events_done && buf_pos == buf.size()) {
       buf_pos = 0;
-      if (!in.events(buf, opt.event_chunk)) {
+      // Read in pieces that stay in the cache until the front-end takes them (a quarter-million
+      // events are 4 MB, beyond a core's L2); the pipeline's batches still end every event_chunk.
+      if (!in.events(buf, std::min<std::size_t>(opt.event_chunk, kReadEvents))) {
         events_done = true;
         buf.clear();
       }
