@@ -264,15 +264,16 @@ TEST(NormalFlow, BadNeighbourhoodsAreRefusedWithTheReason) {
     for (int y = 0; y < 10; ++y) f.add(ev(5000, x, y, 1));
   EXPECT_FALSE(fit_normal_flow(f, ev(5000, 5, 5, 1), o, &st));
   EXPECT_EQ(st, FitStatus::kTooFast);
-  // A surface far too slow (1 s per pixel) is stale, not motion.
-  Sae w(10, 10, no_refractory());
+  // A surface far too slow (0.7 s per pixel, 1.4 px/s) is stale, not motion: 5 px wide, so
+  // that its stamps span less than the SAE's 2 s horizon.
+  Sae w(5, 10, no_refractory());
   {
     SaeOptions so = no_refractory();
-    so.window_ns = 100'000'000'000;
-    w = Sae(10, 10, so);
+    so.window_ns = Sae::kHorizonNs;
+    w = Sae(5, 10, so);
   }
-  fill_plane(w, 0, 1000000000, 0, 1);
-  EXPECT_FALSE(fit_normal_flow(w, ev(5000000000, 5, 5, 1), o, &st));
+  fill_plane(w, 0, 700000000, 0, 1);
+  EXPECT_FALSE(fit_normal_flow(w, ev(2100000000, 3, 5, 1), o, &st));
   EXPECT_EQ(st, FitStatus::kTooSlow);
   // Random stamps: no plane has the support.
   double dx[9], dy[9], tau[9];

@@ -186,7 +186,7 @@ TEST(Options, EstimatorSectionsReportFileLineAndKeyPath) {
       {"events:\n  fits_per_slice: many\n", ":2: events.fits_per_slice: expected an integer, read 'many'"},
       {"events:\n  fit_delay_s: 0.004\n", ":2: events.fit_delay_s: renamed: use fit_delay_ns (nanoseconds, or e.g. 30ms)"},
       {"events:\n  sae:\n    bogus: 3\n", ":3: events.sae.bogus: unknown key (known: window_ns, "},
-      {"events:\n  sae:\n    window_ns: 0\n", ":3: events.sae.window_ns: must be > 0, read 0"},
+      {"events:\n  sae:\n    window_ns: 0\n", ":3: events.sae.window_ns: must be in (0, 2000000000], read 0"},
       {"events:\n  sae:\n    window_ns: fast\n", ":3: events.sae.window_ns: expected a time in ns"},
       {"events:\n  sae:\n    window_s: 0.03\n", ":3: events.sae.window_s: renamed: use window_ns (nanoseconds, or e.g. 30ms)"},
       {"events:\n  plane: {bogus: 1}\n", ":2: events.plane.bogus: unknown key (known: radius, "},

@@ -196,7 +196,7 @@ std::optional<NormalFlow> fit_normal_flow(const Sae& sae, const Event& e, const 
   }
   const int r = o.radius;
   const int x0 = e.x, y0 = e.y;
-  const TimeNs* s = sae.data(e.p);
+  const std::uint32_t* s = sae.cells(e.p);
   const int w = sae.width(), h = sae.height();
   const TimeNs win = sae.window_ns();
   double dx[kMaxPoints], dy[kMaxPoints], tau[kMaxPoints];
@@ -207,11 +207,12 @@ std::optional<NormalFlow> fit_normal_flow(const Sae& sae, const Event& e, const 
   tau[0] = 0.0;
   int n = 1;
   for (int y = std::max(0, y0 - r); y <= std::min(h - 1, y0 + r); ++y) {
-    const TimeNs* row = s + static_cast<std::size_t>(y) * w;
+    const std::uint32_t* row = s + static_cast<std::size_t>(y) * w;
     for (int x = std::max(0, x0 - r); x <= std::min(w - 1, x0 + r); ++x) {
       if (x == x0 && y == y0) continue;
-      const TimeNs t = row[x];
-      if (t == Sae::kEmpty || e.t - t > win) continue;
+      if (row[x] == 0) continue;
+      const TimeNs t = sae.stamp(row[x]);
+      if (e.t - t > win) continue;
       dx[n] = x - x0;
       dy[n] = y - y0;
       tau[n] = ns_to_s(t - e.t);

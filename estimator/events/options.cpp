@@ -19,13 +19,13 @@ using io::in;
 const io::Fields<SaeOptions>& SaeOptions::fields() {
   using S = SaeOptions;
   static const io::Fields<S> f = io::Fields<S>()
-      .time("window_ns", &S::window_ns, "fixed window: older entries are stale", gt(0))
+      .time("window_ns", &S::window_ns, "fixed window: older entries are stale", in(0, Sae::kHorizonNs, "(]"))
       .value("adaptive", &S::adaptive, "", "adapt the window to the event rate")
       .value("events_per_pixel", &S::events_per_pixel, "", "adaptive: events per pixel the window holds", gt(0))
       .time("min_window_ns", &S::min_window_ns, "adaptive: lower clamp", gt(0))
-      .time("max_window_ns", &S::max_window_ns, "adaptive: upper clamp", gt(0))
+      .time("max_window_ns", &S::max_window_ns, "adaptive: upper clamp", in(0, Sae::kHorizonNs, "(]"))
       .time("rate_time_constant_ns", &S::rate_time_constant_ns, "adaptive: rate smoothing", gt(0))
-      .time("refractory_ns", &S::refractory_ns, "drop a pixel's events this soon after its last", ge(0))
+      .time("refractory_ns", &S::refractory_ns, "drop a pixel's events this soon after its last", in(0, Sae::kHorizonNs))
       .rule("min_window_ns", [](const S& o) { return o.min_window_ns <= o.max_window_ns; },
             "must not exceed max_window_ns");
   return f;

@@ -16,20 +16,41 @@ Sae::Sae(int width, int height, const SaeOptions& options)
   }
   opt_.validate();
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-  plane_[0].assign(n, kEmpty);
-  plane_[1].assign(n, kEmpty);
+  plane_[0].assign(n, 0);
+  plane_[1].assign(n, 0);
   window_ns_ = opt_.adaptive ? opt_.max_window_ns : opt_.window_ns;
   refractory_ns_ = opt_.refractory_ns;
 }
 
 void Sae::clear() {
-  std::fill(plane_[0].begin(), plane_[0].end(), kEmpty);
-  std::fill(plane_[1].begin(), plane_[1].end(), kEmpty);
+  std::fill(plane_[0].begin(), plane_[0].end(), 0);
+  std::fill(plane_[1].begin(), plane_[1].end(), 0);
+  base_ = kEmpty;
   latest_ = kEmpty;
   block_start_ = kEmpty;
   block_count_ = 0;
   rate_ = 0.0;
   window_ns_ = opt_.adaptive ? opt_.max_window_ns : opt_.window_ns;
+}
+
+// Cell c holds the stamp base + c - 1; with the base moved by d = new - old, c' = c - d, and the
+// cells with c <= d (older than the new base) become empty. Runs once per ~2.3 s of stream.
+void Sae::rebase(TimeNs t) {
+  const TimeNs next = t - kHorizonNs;
+  if (base_ == kEmpty) {
+    base_ = next;
+    return;
+  }
+  const TimeNs d = next - base_;
+  for (auto& plane : plane_) {
+    if (d > kMaxOffset) {
+      std::fill(plane.begin(), plane.end(), 0);
+      continue;
+    }
+    const std::uint32_t du = static_cast<std::uint32_t>(d);
+    for (std::uint32_t& c : plane) c = c > du ? c - du : 0;
+  }
+  base_ = next;
 }
 
 // The rate is measured over blocks of a quarter time constant and smoothed exponentially:
