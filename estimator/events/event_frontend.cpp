@@ -191,7 +191,11 @@ void EventFrontEnd::solve(std::size_t index) {
   ++stats_.slices;
   const std::size_t first =
       index + 1 >= static_cast<std::size_t>(opt_.solve_slices) ? index + 1 - opt_.solve_slices : 0;
-  SolveJob job;
+  // Inline, one job is reused: its buffer and solve_flows_ trade places, so nothing is allocated.
+  SolveJob fresh;
+  SolveJob& job = worker_ ? fresh : inline_job_;
+  job.flows.clear();
+  job.events = 0;
   for (std::size_t j = first; j <= index; ++j)
     job.flows.insert(job.flows.end(), slices_[j].flows.begin(), slices_[j].flows.end());
   job.t_mid = (slices_[first].start + s.start + period_ns_) / 2 + offset_ns_;

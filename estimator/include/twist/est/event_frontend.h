@@ -263,6 +263,7 @@ class EventFrontEnd {
   Pose T_B_C_;  // the calibration's extrinsic, handed to the smoother as it is
   std::uint64_t solves_handed_ = 0;  // take_flow_patches: solves seen and the newest flow handed
   TimeNs flows_handed_until_ = std::numeric_limits<TimeNs>::min();
+  SolveJob inline_job_;  // the job of every solve without the thread
   // Last: it runs run_solve on the members above, so it is destroyed (joined) first.
   std::unique_ptr<detail::SolveWorker<SolveJob>> worker_;
 };
