@@ -445,6 +445,10 @@ struct EventReader::Impl {
     read_slab(2, H5T_NATIVE_UINT16, pos, cnt, by);
     read_slab(3, p_signed ? H5T_NATIVE_INT8 : H5T_NATIVE_UINT8, pos, cnt, bp);
     out.resize(cnt);
+    if (layout.ns_per_tick == 1 && ms_ds < 0 && !p_signed && fast_slab(out, cnt)) {
+      pos += cnt;
+      return true;
+    }
     for (hsize_t k = 0; k < cnt; ++k) {
       const hsize_t idx = pos + k;
       const TimeNs t = to_ns(bt[k], idx);
@@ -460,6 +464,24 @@ struct EventReader::Impl {
     }
     pos += cnt;
     if (pos == n && ms_ds >= 0) check_ms_end();
+    return true;
+  }
+
+  // The slab of a file in ns without a millisecond index: one pass that only asks whether any
+  // event breaks a rule (branch-free, so it vectorises), then the copy. False, and nothing
+  // consumed, when one does: the checked loop then names the first.
+  bool fast_slab(std::vector<Event>& out, hsize_t cnt) {
+    const std::int64_t W = width > 0 ? width : 65536, H = height > 0 ? height : 65536;
+    bool bad = false;
+    std::int64_t prev = last_t;
+    for (hsize_t k = 0; k < cnt; ++k) {
+      const std::int64_t t = bt[k];
+      bad |= (t < 0) | (t < prev) | (bx[k] >= W) | (by[k] >= H) | (bp[k] > 1);
+      prev = t;
+    }
+    if (bad) return false;
+    for (hsize_t k = 0; k < cnt; ++k) out[k] = {bt[k], bx[k], by[k], static_cast<std::int8_t>(bp[k] ? 1 : -1)};
+    if (cnt > 0) last_t = bt[cnt - 1];
     return true;
   }
 
