@@ -359,6 +359,58 @@ TEST(Smoother, RobustIrlsFindsTheMinimumCeresFinds) {
   EXPECT_LT(worst, 1e-2);
 }
 
+TEST(Smoother, RobustIrlsWithAWideKneeEqualsDirectLinearSolve) {
+  // A Cauchy knee a million sigmas wide weighs every residual by 1 - O(1e-12): the robust window
+  // (IRLS over terms linearised once per update, the information at the solution from that
+  // linearisation, the Ceres solver's marginalisation into a prior) must then give the minimum
+  // and the information of the direct linear solve. A 2-D radar with a lever arm couples v_x,
+  // v_y with w_B; v_z, which only the smoothness prior touches, is a rank-deficient group of its
+  // own (NaN throughout).
+  SmootherOptions o;
+  SmootherOptions orob = o;
+  orob.loss = SmootherLoss::kCauchy;
+  orob.loss_scale = 1e6;
+  ASSERT_TRUE(o.linear());
+  ASSERT_FALSE(orob.linear());
+  const Truth truth = sine_truth();
+  Scenario su;
+  su.radars = {Radar{Pose{Quat::Identity(), Vec3(0.8, 0.3, 0.1)}, true}};
+  FixedLagSmoother a(o), b(orob);
+  const RunResult ra = run(a, truth, su, 0, 2 * kNsPerS);
+  const RunResult rb = run(b, truth, su, 0, 2 * kNsPerS);
+  ASSERT_EQ(ra.out.size(), rb.out.size());
+  ASSERT_GT(ra.out.size(), 300u);
+  EXPECT_GT(b.stats().marginalised_knots, 50);
+  int nan_values = 0;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < ra.out.size(); ++i) {
+    const TwistEstimate &x = ra.out[i], &y = rb.out[i];
+    for (int c = 0; c < 3; ++c) {
+      ASSERT_EQ(std::isnan(x.v[c]), std::isnan(y.v[c])) << i;
+      ASSERT_EQ(std::isnan(x.w[c]), std::isnan(y.w[c])) << i;
+      if (!std::isnan(x.v[c])) {
+        worst = std::max(worst, std::abs(x.v[c] - y.v[c]));
+        EXPECT_NEAR(x.v[c], y.v[c], 1e-9 * (1.0 + std::abs(x.v[c]))) << i;
+      }
+      if (!std::isnan(x.w[c])) {
+        worst = std::max(worst, std::abs(x.w[c] - y.w[c]));
+        EXPECT_NEAR(x.w[c], y.w[c], 1e-9 * (1.0 + std::abs(x.w[c]))) << i;
+      }
+      nan_values += std::isnan(x.v[c]) + std::isnan(x.w[c]);
+    }
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) {
+        ASSERT_EQ(std::isnan(x.cov(r, c)), std::isnan(y.cov(r, c))) << i;
+        if (!std::isnan(x.cov(r, c))) {
+          EXPECT_NEAR(x.cov(r, c), y.cov(r, c), 1e-8 * std::sqrt(x.cov(r, r) * x.cov(c, c))) << i << " " << r << c;
+        }
+      }
+  }
+  std::cout << "largest IRLS - linear difference " << worst << "; " << nan_values << " NaN of "
+            << 6 * ra.out.size() << " values\n";
+  EXPECT_EQ(nan_values, static_cast<int>(ra.out.size()));  // v_z: found unobserved, not filled
+}
+
 // ------------------------------------------------------------------ observability
 
 TEST(Smoother, SingleRadarWithoutCameraLeavesAngularVelocityNaN) {

@@ -2,7 +2,9 @@
 // The fixed-lag smoother at the rates: 20 Hz radar velocities, 500 Hz angular velocities,
 // 20 ms knots. Time per update (50 ms of data added, then update()) on a warmed-up window, and
 // the real-time factor of whole sequences (data duration / wall time), for the linear case and
-// the nonlinear ones (clock offset, tight Doppler, tight normal flow).
+// the nonlinear ones (clock offset, tight Doppler, tight normal flow), and the estimator's
+// default (a Cauchy loss, solved by IRLS) with the camera and with one radar alone (then the
+// pipeline adds a weak zero prior on w_B per knot, as here).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -28,7 +30,7 @@ Vec3 w_true(TimeNs tn) {
   return Vec3(1.2 * std::sin(2.7 * t + 1.0), 0.9 * std::sin(1.9 * t), 1.5 * std::cos(2.3 * t));
 }
 
-enum Mode { kLinear = 0, kOffset = 1, kTightDoppler = 2, kTightFlow = 3 };
+enum Mode { kLinear = 0, kOffset = 1, kTightDoppler = 2, kTightFlow = 3, kRobust = 4, kRobustRadarOnly = 5 };
 
 struct Feeder {
   Mode mode;
@@ -50,6 +52,14 @@ struct Feeder {
       if (next == tr) {
         for (std::size_t k = 0; k < radars.size(); ++k) add_radar(s, static_cast<int>(k));
         tr += 50 * kMs;
+      } else if (next == tc && mode == kRobustRadarOnly) {
+        // The pipeline's radar-only prior: w ~ N(0, 0.5^2 (1 s / dt)) once per 20 ms knot.
+        AngularVelocityMeasurement m;
+        m.t = tc;
+        m.w_C = Vec3::Zero();
+        m.cov = Mat3::Identity() * 0.25 * 50.0;
+        s.add(m);
+        tc += 20 * kMs;
       } else if (next == tc) {
         AngularVelocityMeasurement m;
         m.t = tc - (mode == kOffset ? 5 * kMs : 0);
@@ -118,7 +128,7 @@ SmootherOptions options_for(Mode m, int window) {
   o.window_knots = window;
   o.estimate_time_offsets = m == kOffset;
   o.tightly_coupled = m == kTightDoppler || m == kTightFlow;
-  if (m == kTightDoppler) o.loss = SmootherLoss::kCauchy;
+  if (m == kTightDoppler || m == kRobust || m == kRobustRadarOnly) o.loss = SmootherLoss::kCauchy;
   return o;
 }
 
@@ -150,6 +160,8 @@ BENCHMARK(BM_SmootherUpdate)
     ->Args({kOffset, 20})
     ->Args({kTightDoppler, 20})
     ->Args({kTightFlow, 20})
+    ->Args({kRobust, 20})
+    ->Args({kRobustRadarOnly, 20})
     ->Unit(benchmark::kMillisecond);
 
 // A whole 10 s sequence end to end (adds, updates when due, outputs at 200 Hz, final flush):
@@ -177,6 +189,8 @@ BENCHMARK(BM_SmootherSequence)
     ->Arg(kOffset)
     ->Arg(kTightDoppler)
     ->Arg(kTightFlow)
+    ->Arg(kRobust)
+    ->Arg(kRobustRadarOnly)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -60,10 +60,14 @@ void PsdFactor::banded_forward(Eigen::MatrixXd& Y) const {
   const double* base = band_L_.data();
   for (Eigen::Index c = 0; c < Y.cols(); ++c) {
     double* y = Y.col(c).data();
-    for (int i = 0; i < n; ++i) {
+    // Rows above the first non-zero one stay zero: a covariance query at the window's newest
+    // knots starts there.
+    int i0 = 0;
+    while (i0 < n && y[i0] == 0.0) ++i0;
+    for (int i = i0; i < n; ++i) {
       const double* u = base + static_cast<std::ptrdiff_t>(i) * (b + 1) + b - i;  // u[k] = L_ik
       double v = y[i];
-      for (int k = std::max(0, i - b); k < i; ++k) v -= u[k] * y[k];
+      for (int k = std::max(i0, i - b); k < i; ++k) v -= u[k] * y[k];
       y[i] = v / u[i];
     }
   }

@@ -88,7 +88,7 @@ class CeresWindowSolver final : public WindowSolver {
   bool offset_observable(int id) const;
   void minimise(ceres::Problem& problem, const std::vector<double*>& free_clocks, bool settled);
   bool affine_window() const;
-  void minimise_irls();
+  void minimise_irls(WindowFactor* factor);
   std::unordered_map<const double*, int> window_index(WindowFactor* factor, int* knot_params, int* n) const;
   void window_information(WindowFactor* factor);
 
@@ -99,6 +99,10 @@ class CeresWindowSolver final : public WindowSolver {
   Prior prior_;
   std::vector<Term> terms_;  // of the current update, kept for the marginalisations
   TimeNs held_segment_ = std::numeric_limits<TimeNs>::max();
+  // IRLS storage, kept across updates (see AffineTerms::build).
+  AffineTerms affine_;
+  Eigen::MatrixXd H_, Hd_;
+  Eigen::VectorXd g_;
 };
 
 // The newest knot enters the newest segment with weight u^3 / 6 only. While the data there
@@ -335,28 +339,40 @@ bool CeresWindowSolver::affine_window() const {
 }
 
 // IRLS converges linearly: it stops once a step is a thousandth of a standard deviation
-// (dx^T H dx is its squared length in them), far below anything an output shows.
-void CeresWindowSolver::minimise_irls() {
+// (dx^T H dx is its squared length in them), far below anything an output shows. The terms
+// are evaluated once, at the knots the update starts from (AffineTerms); each step then only
+// reweights them. Leaves the information at the solution in *factor.
+void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
   int knot_params = 0, n = 0;
-  const auto index = window_index(nullptr, &knot_params, &n);
+  const auto index = window_index(factor, &knot_params, &n);
   std::vector<const Term*> all;
   for (const auto& t : terms_) all.push_back(&t);
+  AffineTerms& affine = affine_;
+  affine.build(all, index, n, s_.clocks);
   Knots& K = s_.knots;
-  Eigen::MatrixXd H;
-  Eigen::VectorXd g;
-  Eigen::MatrixXd Hd;
+  Eigen::MatrixXd& H = H_;
+  Eigen::VectorXd& g = g_;
+  Eigen::MatrixXd& Hd = Hd_;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);  // from the knots at the start
+  WindowFactor step;
   for (int it = 0; it < std::max(1, s_.opt.max_iterations); ++it) {
-    linearise(all, index, n, s_.clocks, loss_.get(), &H, &g);
+    affine.normal_equations(x, loss_.get(), &H, &g);
     // The step solves (H + lambda D) dx = -g with a Levenberg damping of 1e-8 of each diagonal
     // (1 where it is 0): g lies in the range of H, so the unobserved directions (w of radars
     // alone, whose H is singular) get no step, and the damped matrix keeps its band and a
     // Cholesky factor; the pseudo-inverse's eigen-decomposition at every step was 70% of a
     // 5-radar run. The fixed point (g = 0) does not depend on the damping.
+    // The reweighting keeps the pattern of H (rho' > 0), so its groups are found once.
     Hd = H;
     for (int i = 0; i < n; ++i) Hd(i, i) += H(i, i) > 0.0 ? 1e-8 * H(i, i) : 1.0;
-    const PsdFactor f(Hd, s_.opt.observability_eps);
-    const Eigen::VectorXd dx = f.solve(-g);
+    if (it == 0) {
+      step.compute(Hd, s_.opt.observability_eps);
+    } else {
+      step.refactor(Hd, s_.opt.observability_eps);
+    }
+    const Eigen::VectorXd dx = step.solve_columns(-g).col(0);
     if (!dx.allFinite()) break;
+    x += dx;
     for (TimeNs k = K.first_active; k <= K.last(); ++k) {
       const int o = kKnotDim * static_cast<int>(k - K.first_active);
       for (int c = 0; c < 3; ++c) {
@@ -366,6 +382,14 @@ void CeresWindowSolver::minimise_irls() {
     }
     ++s_.stats.solver_iterations;
     if (!(dx.dot(H * dx) > 1e-6)) break;
+  }
+  affine.normal_equations(x, loss_.get(), &H, &g);
+  if (step.groups.empty()) {
+    factor->compute(H, s_.opt.observability_eps);
+  } else {
+    factor->groups = step.groups;  // the damping only touched the diagonal
+    factor->n = n;
+    factor->refactor(H, s_.opt.observability_eps);
   }
 }
 
@@ -406,15 +430,14 @@ void CeresWindowSolver::window_information(WindowFactor* factor) {
   Eigen::MatrixXd Hw;
   Eigen::VectorXd gw;
   linearise(all, index, n, s_.clocks, loss_.get(), &Hw, &gw);
-  factor->compute(Hw, knot_params, s_.opt.observability_eps);
+  factor->compute(Hw, s_.opt.observability_eps);
 }
 
 bool CeresWindowSolver::solve(const SolveMode& mode, WindowFactor* factor) {
   terms_ = build_terms(mode.flush);
   if (terms_.empty()) return false;
   if (affine_window()) {
-    minimise_irls();
-    window_information(factor);
+    minimise_irls(factor);
     return true;
   }
   ceres::Problem::Options po;

@@ -110,7 +110,7 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
 }
 
 bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
-  factor->compute(H_, static_cast<int>(H_.rows()), s_.opt.observability_eps);
+  factor->compute(H_, s_.opt.observability_eps);
   factor->clock_index.clear();
   const Eigen::VectorXd x = factor->solve_columns(b_);
   Knots& K = s_.knots;

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "twist/est/information.h"
 #include "twist/est/smoother_costs.h"
@@ -160,6 +161,74 @@ void linearise(const std::vector<const Term*>& terms,
     for (std::size_t a = 0; a < L.idx.size(); ++a) {
       g[L.idx[a]] -= L.h[a] * (L.gl / L.hll);
       for (std::size_t c = 0; c < L.idx.size(); ++c) Hs(L.idx[a], L.idx[c]) -= L.h[a] * L.h[c] / L.hll;
+    }
+  }
+}
+
+void AffineTerms::build(const std::vector<const Term*>& terms, const std::unordered_map<const double*, int>& index,
+                        int n, const ClockSet& clocks) {
+  robust_.clear();
+  H_fixed_.setZero(n, n);
+  g_fixed_.setZero(n);
+  std::vector<double> jac;
+  std::vector<double*> jptr;
+  TermJacobian tj;
+  std::vector<int> cols, idx;
+  Eigen::MatrixXd J, JtJ;
+  Eigen::VectorXd Jtr;
+  robust_.reserve(terms.size());
+  for (const Term* t : terms) {
+    evaluate(*t, index, clocks, jac, jptr, &tj);
+    if (tj.local_block) throw std::logic_error("AffineTerms: a term with an inverse depth is not affine");
+    cols.clear();
+    idx.clear();
+    for (int a = 0; a < static_cast<int>(tj.idx.size()); ++a) {
+      if (tj.idx[a] < 0) continue;  // a held offset
+      cols.push_back(a);
+      idx.push_back(tj.idx[a]);
+    }
+    J = tj.J(Eigen::all, cols);
+    // Coefficient-wise products: a term has 3 to 24 columns, where a general product's packing
+    // costs more than the arithmetic.
+    JtJ.noalias() = J.transpose().lazyProduct(J);
+    Jtr.noalias() = J.transpose().lazyProduct(tj.r);
+    if (t->robust) {
+      Robust r;
+      r.idx = idx;
+      r.J = J;
+      r.JtJ = JtJ;
+      r.r0 = tj.r;
+      r.Jtr0 = Jtr;
+      robust_.push_back(std::move(r));
+      continue;
+    }
+    for (std::size_t a = 0; a < idx.size(); ++a) {
+      g_fixed_[idx[a]] += Jtr[static_cast<Eigen::Index>(a)];
+      for (std::size_t c = 0; c < idx.size(); ++c)
+        H_fixed_(idx[a], idx[c]) += JtJ(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(c));
+    }
+  }
+}
+
+void AffineTerms::normal_equations(const Eigen::VectorXd& dx, const ceres::LossFunction* loss, Eigen::MatrixXd* Hout,
+                                   Eigen::VectorXd* gout) const {
+  Eigen::MatrixXd& H = *Hout;
+  Eigen::VectorXd& g = *gout;
+  H = H_fixed_;
+  g = g_fixed_;
+  g.noalias() += H_fixed_.selfadjointView<Eigen::Lower>() * dx;
+  Eigen::VectorXd dxl, r;
+  for (const Robust& t : robust_) {
+    dxl = dx(t.idx);
+    r = t.r0;
+    r.noalias() += t.J * dxl;
+    double rho[3];
+    loss->Evaluate(r.squaredNorm(), rho);
+    const double w = std::max(rho[1], 0.0);
+    const int m = static_cast<int>(t.idx.size());
+    for (int a = 0; a < m; ++a) {
+      g[t.idx[a]] += w * (t.Jtr0[a] + t.JtJ.col(a).dot(dxl));
+      for (int c = 0; c < m; ++c) H(t.idx[a], t.idx[c]) += w * t.JtJ(a, c);
     }
   }
 }

@@ -54,6 +54,34 @@ void linearise(const std::vector<const Term*>& terms,
                const std::unordered_map<const double*, int>& index, int n, const ClockSet& clocks,
                const ceres::LossFunction* loss, Eigen::MatrixXd* H, Eigen::VectorXd* g);
 
+// The terms of a window whose residuals are all affine in the variables (loosely coupled, every
+// offset held), linearised once at x0: r_i(x0 + dx) = r0_i + J_i dx exactly. The robust
+// weights are the only part that changes with x, so the IRLS iterations and the information at
+// the solution need no further evaluation of the cost functions, and the non-robust terms
+// (smoothness, prior) add the same J^T J at every x.
+class AffineTerms {
+ public:
+  // Linearises `terms` over the variables of `index` (its storage is kept from one window to
+  // the next: a 20-knot window's n x n matrices sit above glibc's trim threshold, and freeing
+  // them at every update made the heap shrink and grow, a page fault per page).
+  void build(const std::vector<const Term*>& terms, const std::unordered_map<const double*, int>& index, int n,
+             const ClockSet& clocks);
+  // What linearise() gives at x0 + dx: H = sum w_i J_i^T J_i, g = sum w_i J_i^T r_i (w_i =
+  // rho'(|r_i|^2) on robust terms, 1 on the others).
+  void normal_equations(const Eigen::VectorXd& dx, const ceres::LossFunction* loss, Eigen::MatrixXd* H,
+                        Eigen::VectorXd* g) const;
+
+ private:
+  struct Robust {
+    std::vector<int> idx;    // variable of each column
+    Eigen::MatrixXd J, JtJ;  // J over the columns in idx
+    Eigen::VectorXd r0, Jtr0;
+  };
+  std::vector<Robust> robust_;
+  Eigen::MatrixXd H_fixed_;  // sum of J^T J and J^T r0 of the non-robust terms
+  Eigen::VectorXd g_fixed_;
+};
+
 // Integrates knot s (blocks v, w) out of `terms` and `prior` into a new `prior`, and marks the
 // measurements of those terms dead.
 void marginalise_knot(const std::vector<Term>& terms, TimeNs s, double* v, double* w,

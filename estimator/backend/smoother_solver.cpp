@@ -4,20 +4,44 @@
 
 namespace twist::est::detail {
 
-void WindowFactor::compute(const Eigen::MatrixXd& H, int knot_params, double eps) {
+// Connected components of H's non-zero pattern, by union-find over the coordinates: H is block
+// diagonal over them, so its pseudo-inverse, null space and eigenvalues are those of the
+// blocks (the same threshold on the same Jacobi-scaled entries), at a fraction of the cost.
+void WindowFactor::compute(const Eigen::MatrixXd& H, double eps) {
   n = static_cast<int>(H.rows());
   groups.clear();
   factors.clear();
-  std::vector<int> v, rest;
-  for (int i = 0; i < n; ++i) ((i < knot_params && i % kKnotDim < 3) ? v : rest).push_back(i);
-  if (!v.empty() && !rest.empty() && H(v, rest).isZero(0.0)) {
-    groups = {v, rest};
-  } else {
-    std::vector<int> all(n);
-    for (int i = 0; i < n; ++i) all[i] = i;
-    groups = {all};
+  std::vector<int> parent(n);
+  for (int i = 0; i < n; ++i) parent[i] = i;
+  auto root = [&parent](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (int j = 0; j < n; ++j) {
+    const double* col = H.col(j).data();
+    for (int i = j + 1; i < n; ++i) {
+      if (col[i] == 0.0) continue;
+      const int a = root(i), b = root(j);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
   }
-  for (const auto& g : groups) factors.emplace_back(H(g, g), eps);
+  // Groups in order of their first coordinate, each in ascending order: a group of one spline
+  // component keeps the band of the knots.
+  std::vector<int> group_of(n, -1);
+  for (int i = 0; i < n; ++i) {
+    const int r = root(i);
+    if (group_of[r] < 0) {
+      group_of[r] = static_cast<int>(groups.size());
+      groups.emplace_back();
+    }
+    groups[group_of[r]].push_back(i);
+  }
+  refactor(H, eps);
+}
+
+void WindowFactor::refactor(const Eigen::MatrixXd& H, double eps) {
+  factors.resize(groups.size());
+  for (std::size_t k = 0; k < groups.size(); ++k) factors[k].compute(H(groups[k], groups[k]), eps);
 }
 
 Eigen::MatrixXd WindowFactor::solve_columns(const Eigen::MatrixXd& B) const {
@@ -28,14 +52,27 @@ Eigen::MatrixXd WindowFactor::solve_columns(const Eigen::MatrixXd& B) const {
   return X;
 }
 
+// A column that is zero on a group adds nothing there: an output's v and w columns each touch
+// one group only.
 Eigen::MatrixXd WindowFactor::quadratic_form(const Eigen::MatrixXd& B) const {
   Eigen::MatrixXd C = Eigen::MatrixXd::Zero(B.cols(), B.cols());
-  for (std::size_t k = 0; k < groups.size(); ++k) C += factors[k].quadratic_form(B(groups[k], Eigen::all));
+  std::vector<int> cols;
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    cols.clear();
+    for (Eigen::Index c = 0; c < B.cols(); ++c) {
+      bool nonzero = false;
+      for (int i : groups[k]) nonzero = nonzero || B(i, c) != 0.0;
+      if (nonzero) cols.push_back(static_cast<int>(c));
+    }
+    if (cols.empty()) continue;
+    C(cols, cols) += factors[k].quadratic_form(B(groups[k], cols));
+  }
   return C;
 }
 
 bool WindowFactor::determined(const Eigen::VectorXd& j) const {
   for (std::size_t k = 0; k < groups.size(); ++k) {
+    if (factors[k].full_rank()) continue;  // determines everything
     const Eigen::VectorXd jg = j(groups[k]);
     if (jg.squaredNorm() > 0.0 && !factors[k].determined(jg)) return false;
   }

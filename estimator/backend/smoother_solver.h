@@ -27,16 +27,20 @@
 
 namespace twist::est::detail {
 
-// Factor of the window's information, split into the v and w knots when nothing couples them
-// (no lever arm, no clock offset): two half-size systems are 4x cheaper and let an unobserved
-// w_B leave v_B untouched.
+// Factor of the window's information, split into the groups of coordinates that nothing couples
+// (without a lever arm v_B and w_B; a spline component no measurement ties to the others, such
+// as w_x and w_y of a level 2-D radar alone): a few small systems cost far less than one large
+// one (an eigen-decomposition of a rank-deficient 120 x 120 window was a third of a nuScenes
+// radar-only run) and let an unobserved component leave the others untouched.
 struct WindowFactor {
   std::vector<std::vector<int>> groups;
   std::vector<PsdFactor> factors;
   int n = 0;
   std::map<int, int> clock_index;  // clock id -> its row, for the offsets estimated
 
-  void compute(const Eigen::MatrixXd& H, int knot_params, double eps);
+  void compute(const Eigen::MatrixXd& H, double eps);
+  // Factors H over the groups found before (a matrix of the same non-zero pattern).
+  void refactor(const Eigen::MatrixXd& H, double eps);
   Eigen::MatrixXd solve_columns(const Eigen::MatrixXd& B) const;
   Eigen::MatrixXd quadratic_form(const Eigen::MatrixXd& B) const;  // B^T H^+ B
   bool determined(const Eigen::VectorXd& j) const;
