@@ -40,15 +40,17 @@ bool PsdFactor::banded_llt(const Eigen::MatrixXd& H, int b) {
   for (int j = 0; j < n; ++j) {
     double* uj = row(j);
     const int k0 = std::max(0, j - b);
-    double d = H(j, j) * scale_[j] * scale_[j];
-    for (int k = k0; k < j; ++k) d -= uj[k] * uj[k];
+    // The sums over the band as vector dot products (SIMD; the compiler keeps a scalar loop's
+    // order of additions): the factor is most of an IRLS step.
+    using Span = Eigen::Map<const Eigen::VectorXd>;
+    double d = H(j, j) * scale_[j] * scale_[j] - Span(uj + k0, j - k0).squaredNorm();
     if (!(d > 0.0)) return false;
     const double ljj = std::sqrt(d);
     uj[j] = ljj;
     for (int i = j + 1; i <= std::min(n - 1, j + b); ++i) {
       double* ui = row(i);
-      double v = H(i, j) * scale_[i] * scale_[j];
-      for (int k = std::max(0, i - b); k < j; ++k) v -= ui[k] * uj[k];
+      const int ki = std::max(0, i - b);
+      const double v = H(i, j) * scale_[i] * scale_[j] - Span(ui + ki, j - ki).dot(Span(uj + ki, j - ki));
       ui[j] = v / ljj;
     }
   }
@@ -66,9 +68,9 @@ void PsdFactor::banded_forward(Eigen::MatrixXd& Y) const {
     while (i0 < n && y[i0] == 0.0) ++i0;
     for (int i = i0; i < n; ++i) {
       const double* u = base + static_cast<std::ptrdiff_t>(i) * (b + 1) + b - i;  // u[k] = L_ik
-      double v = y[i];
-      for (int k = std::max(i0, i - b); k < i; ++k) v -= u[k] * y[k];
-      y[i] = v / u[i];
+      const int k0 = std::max(i0, i - b);
+      using Span = Eigen::Map<const Eigen::VectorXd>;
+      y[i] = (y[i] - Span(u + k0, i - k0).dot(Span(y + k0, i - k0))) / u[i];
     }
   }
 }

@@ -167,7 +167,7 @@ void linearise(const std::vector<const Term*>& terms,
 
 void AffineTerms::build(const std::vector<const Term*>& terms, const std::unordered_map<const double*, int>& index,
                         int n, const ClockSet& clocks) {
-  robust_.clear();
+  n_robust_ = 0;
   H_fixed_.setZero(n, n);
   g_fixed_.setZero(n);
   std::vector<double> jac;
@@ -176,7 +176,6 @@ void AffineTerms::build(const std::vector<const Term*>& terms, const std::unorde
   std::vector<int> cols, idx;
   Eigen::MatrixXd J, JtJ;
   Eigen::VectorXd Jtr;
-  robust_.reserve(terms.size());
   for (const Term* t : terms) {
     evaluate(*t, index, clocks, jac, jptr, &tj);
     if (tj.local_block) throw std::logic_error("AffineTerms: a term with an inverse depth is not affine");
@@ -193,13 +192,14 @@ void AffineTerms::build(const std::vector<const Term*>& terms, const std::unorde
     JtJ.noalias() = J.transpose().lazyProduct(J);
     Jtr.noalias() = J.transpose().lazyProduct(tj.r);
     if (t->robust) {
-      Robust r;
+      // The entries of the last window are overwritten: their storage stays.
+      if (n_robust_ == robust_.size()) robust_.emplace_back();
+      Robust& r = robust_[n_robust_++];
       r.idx = idx;
       r.J = J;
       r.JtJ = JtJ;
       r.r0 = tj.r;
       r.Jtr0 = Jtr;
-      robust_.push_back(std::move(r));
       continue;
     }
     for (std::size_t a = 0; a < idx.size(); ++a) {
@@ -218,7 +218,8 @@ void AffineTerms::normal_equations(const Eigen::VectorXd& dx, const ceres::LossF
   g = g_fixed_;
   g.noalias() += H_fixed_.selfadjointView<Eigen::Lower>() * dx;
   Eigen::VectorXd dxl, r;
-  for (const Robust& t : robust_) {
+  for (std::size_t k = 0; k < n_robust_; ++k) {
+    const Robust& t = robust_[k];
     dxl = dx(t.idx);
     r = t.r0;
     r.noalias() += t.J * dxl;

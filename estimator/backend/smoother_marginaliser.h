@@ -77,7 +77,8 @@ class AffineTerms {
     Eigen::MatrixXd J, JtJ;  // J over the columns in idx
     Eigen::VectorXd r0, Jtr0;
   };
-  std::vector<Robust> robust_;
+  std::vector<Robust> robust_;  // the first n_robust_ are in use
+  std::size_t n_robust_ = 0;
   Eigen::MatrixXd H_fixed_;  // sum of J^T J and J^T r0 of the non-robust terms
   Eigen::VectorXd g_fixed_;
 };

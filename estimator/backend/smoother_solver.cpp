@@ -1,5 +1,6 @@
 #include "smoother_solver.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace twist::est::detail {
@@ -25,8 +26,10 @@ void WindowFactor::compute(const Eigen::MatrixXd& H, double eps) {
       if (a != b) parent[std::max(a, b)] = std::min(a, b);
     }
   }
-  // Groups in order of their first coordinate, each in ascending order: a group of one spline
-  // component keeps the band of the knots.
+  // Groups in order of their first coordinate, each in descending order: a group of one spline
+  // component keeps the band of the knots, and the oldest knots come last in its factor, so
+  // that the covariances of the outputs (taken as their knot leaves the window) need only the
+  // factor's last rows (L^-1 of a vector that is zero above them).
   std::vector<int> group_of(n, -1);
   for (int i = 0; i < n; ++i) {
     const int r = root(i);
@@ -36,12 +39,24 @@ void WindowFactor::compute(const Eigen::MatrixXd& H, double eps) {
     }
     groups[group_of[r]].push_back(i);
   }
+  for (auto& g : groups) std::reverse(g.begin(), g.end());
   refactor(H, eps);
 }
 
 void WindowFactor::refactor(const Eigen::MatrixXd& H, double eps) {
   factors.resize(groups.size());
-  for (std::size_t k = 0; k < groups.size(); ++k) factors[k].compute(H(groups[k], groups[k]), eps);
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    const std::vector<int>& g = groups[k];
+    const int m = static_cast<int>(g.size()), lo = g.back();
+    if (g.front() - lo == m - 1) {
+      // A run of coordinates (all of them, with a lever arm): a reversed block, read as such
+      // (the indexed copy cost a quarter of an IRLS step).
+      gathered_ = H.block(lo, lo, m, m).reverse();
+    } else {
+      gathered_ = H(g, g);
+    }
+    factors[k].compute(gathered_, eps);
+  }
 }
 
 Eigen::MatrixXd WindowFactor::solve_columns(const Eigen::MatrixXd& B) const {

@@ -37,6 +37,7 @@ struct WindowFactor {
   std::vector<PsdFactor> factors;
   int n = 0;
   std::map<int, int> clock_index;  // clock id -> its row, for the offsets estimated
+  Eigen::MatrixXd gathered_;       // refactor()'s copy of a group's block, kept for its storage
 
   void compute(const Eigen::MatrixXd& H, double eps);
   // Factors H over the groups found before (a matrix of the same non-zero pattern).
