@@ -217,19 +217,25 @@ void AffineTerms::normal_equations(const Eigen::VectorXd& dx, const ceres::LossF
   H = H_fixed_;
   g = g_fixed_;
   g.noalias() += H_fixed_.selfadjointView<Eigen::Lower>() * dx;
-  Eigen::VectorXd dxl, r;
+  // Plain loops over the term's few columns: the indexed temporaries of Eigen expressions were
+  // a heap allocation per term and step.
   for (std::size_t k = 0; k < n_robust_; ++k) {
     const Robust& t = robust_[k];
-    dxl = dx(t.idx);
-    r = t.r0;
-    r.noalias() += t.J * dxl;
+    const int m = static_cast<int>(t.idx.size()), rows = static_cast<int>(t.r0.size());
+    double s = 0.0;
+    for (int i = 0; i < rows; ++i) {
+      double ri = t.r0[i];
+      for (int a = 0; a < m; ++a) ri += t.J(i, a) * dx[t.idx[a]];
+      s += ri * ri;
+    }
     double rho[3];
-    loss->Evaluate(r.squaredNorm(), rho);
+    loss->Evaluate(s, rho);
     const double w = std::max(rho[1], 0.0);
-    const int m = static_cast<int>(t.idx.size());
     for (int a = 0; a < m; ++a) {
-      g[t.idx[a]] += w * (t.Jtr0[a] + t.JtJ.col(a).dot(dxl));
-      for (int c = 0; c < m; ++c) H(t.idx[a], t.idx[c]) += w * t.JtJ(a, c);
+      double jtr = t.Jtr0[a];
+      for (int c = 0; c < m; ++c) jtr += t.JtJ(c, a) * dx[t.idx[c]];
+      g[t.idx[a]] += w * jtr;
+      for (int c = 0; c < m; ++c) H(t.idx[c], t.idx[a]) += w * t.JtJ(c, a);
     }
   }
 }
