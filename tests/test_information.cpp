@@ -139,6 +139,15 @@ TEST(Information, RefusesBadInput) {
   MatrixXd H = MatrixXd::Identity(3, 3);
   H(1, 1) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(PsdFactor(H, 1e-10), std::invalid_argument);
+  // An infinity anywhere, in the last entry or among the first ones (the check sums in fours).
+  for (int k : {0, 5, 8}) {
+    MatrixXd G = MatrixXd::Identity(3, 3);
+    G(k % 3, k / 3) = (k == 5 ? -1.0 : 1.0) * std::numeric_limits<double>::infinity();
+    EXPECT_THROW(PsdFactor(G, 1e-10), std::invalid_argument) << k;
+  }
+  MatrixXd W = MatrixXd::Identity(5, 5) * 1e300;  // finite, however large or negative: accepted
+  W(0, 1) = W(1, 0) = -1e299;
+  EXPECT_NO_THROW(PsdFactor(W, 1e-10));
   EXPECT_THROW(marginalize(MatrixXd::Identity(3, 3), VectorXd::Zero(3), {3}, 1e-10),
                std::invalid_argument);
   EXPECT_THROW(marginalize(MatrixXd::Identity(3, 3), VectorXd::Zero(2), {0}, 1e-10),

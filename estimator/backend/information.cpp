@@ -22,6 +22,20 @@ int bandwidth_of(const Eigen::MatrixXd& S) {
   return b;
 }
 
+// x * 0 is 0 for every finite x and NaN for infinities and NaN, so the sums stay 0 exactly when
+// all entries are finite. Four independent sums vectorise; allFinite() compared each entry on
+// its own and cost two thirds of factoring a 20-knot window.
+bool all_finite(const Eigen::MatrixXd& H) {
+  const double* h = H.data();
+  const Eigen::Index n = H.size();
+  double acc[4] = {0.0, 0.0, 0.0, 0.0};
+  Eigen::Index i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int k = 0; k < 4; ++k) acc[k] += h[i + k] * 0.0;
+  for (; i < n; ++i) acc[0] += h[i] * 0.0;
+  return acc[0] + acc[1] + acc[2] + acc[3] == 0.0;
+}
+
 }  // namespace
 
 // Compact band storage: column i of band_L_ ((b + 1) x n) holds row i of L, L_ik at row
@@ -93,7 +107,7 @@ void PsdFactor::banded_solve(Eigen::MatrixXd& Y) const {
 
 void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   if (H.rows() != H.cols()) throw std::invalid_argument("PsdFactor: H is not square");
-  if (!H.allFinite()) throw std::invalid_argument("PsdFactor: H has NaN or infinite entries");
+  if (!all_finite(H)) throw std::invalid_argument("PsdFactor: H has NaN or infinite entries");
   const int n = static_cast<int>(H.rows());
   V_.resize(0, 0);
   inv_lambda_.resize(0);
