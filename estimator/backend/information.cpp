@@ -22,6 +22,20 @@ int bandwidth_of(const Eigen::MatrixXd& S) {
   return b;
 }
 
+// x * 0 is 0 for every finite x and NaN for infinities and NaN, so the sums stay 0 exactly when
+// all entries are finite. Four independent sums vectorise; allFinite() compared each entry on
+// its own and cost two thirds of factoring a 20-knot window.
+bool all_finite(const Eigen::MatrixXd& H) {
+  const double* h = H.data();
+  const Eigen::Index n = H.size();
+  double acc[4] = {0.0, 0.0, 0.0, 0.0};
+  Eigen::Index i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int k = 0; k < 4; ++k) acc[k] += h[i + k] * 0.0;
+  for (; i < n; ++i) acc[0] += h[i] * 0.0;
+  return acc[0] + acc[1] + acc[2] + acc[3] == 0.0;
+}
+
 }  // namespace
 
 // Compact band storage: column i of band_L_ ((b + 1) x n) holds row i of L, L_ik at row
@@ -40,15 +54,17 @@ bool PsdFactor::banded_llt(const Eigen::MatrixXd& H, int b) {
   for (int j = 0; j < n; ++j) {
     double* uj = row(j);
     const int k0 = std::max(0, j - b);
-    double d = H(j, j) * scale_[j] * scale_[j];
-    for (int k = k0; k < j; ++k) d -= uj[k] * uj[k];
+    // The sums over the band as vector dot products (SIMD; the compiler keeps a scalar loop's
+    // order of additions): the factor is most of an IRLS step.
+    using Span = Eigen::Map<const Eigen::VectorXd>;
+    double d = H(j, j) * scale_[j] * scale_[j] - Span(uj + k0, j - k0).squaredNorm();
     if (!(d > 0.0)) return false;
     const double ljj = std::sqrt(d);
     uj[j] = ljj;
     for (int i = j + 1; i <= std::min(n - 1, j + b); ++i) {
       double* ui = row(i);
-      double v = H(i, j) * scale_[i] * scale_[j];
-      for (int k = std::max(0, i - b); k < j; ++k) v -= ui[k] * uj[k];
+      const int ki = std::max(0, i - b);
+      const double v = H(i, j) * scale_[i] * scale_[j] - Span(ui + ki, j - ki).dot(Span(uj + ki, j - ki));
       ui[j] = v / ljj;
     }
   }
@@ -60,11 +76,15 @@ void PsdFactor::banded_forward(Eigen::MatrixXd& Y) const {
   const double* base = band_L_.data();
   for (Eigen::Index c = 0; c < Y.cols(); ++c) {
     double* y = Y.col(c).data();
-    for (int i = 0; i < n; ++i) {
+    // Rows above the first non-zero one stay zero: a covariance query at the window's newest
+    // knots starts there.
+    int i0 = 0;
+    while (i0 < n && y[i0] == 0.0) ++i0;
+    for (int i = i0; i < n; ++i) {
       const double* u = base + static_cast<std::ptrdiff_t>(i) * (b + 1) + b - i;  // u[k] = L_ik
-      double v = y[i];
-      for (int k = std::max(0, i - b); k < i; ++k) v -= u[k] * y[k];
-      y[i] = v / u[i];
+      const int k0 = std::max(i0, i - b);
+      using Span = Eigen::Map<const Eigen::VectorXd>;
+      y[i] = (y[i] - Span(u + k0, i - k0).dot(Span(y + k0, i - k0))) / u[i];
     }
   }
 }
@@ -87,7 +107,7 @@ void PsdFactor::banded_solve(Eigen::MatrixXd& Y) const {
 
 void PsdFactor::compute(const Eigen::MatrixXd& H, double eps) {
   if (H.rows() != H.cols()) throw std::invalid_argument("PsdFactor: H is not square");
-  if (!H.allFinite()) throw std::invalid_argument("PsdFactor: H has NaN or infinite entries");
+  if (!all_finite(H)) throw std::invalid_argument("PsdFactor: H has NaN or infinite entries");
   const int n = static_cast<int>(H.rows());
   V_.resize(0, 0);
   inv_lambda_.resize(0);

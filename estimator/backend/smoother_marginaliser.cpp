@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "twist/est/information.h"
 #include "twist/est/smoother_costs.h"
@@ -160,6 +161,81 @@ void linearise(const std::vector<const Term*>& terms,
     for (std::size_t a = 0; a < L.idx.size(); ++a) {
       g[L.idx[a]] -= L.h[a] * (L.gl / L.hll);
       for (std::size_t c = 0; c < L.idx.size(); ++c) Hs(L.idx[a], L.idx[c]) -= L.h[a] * L.h[c] / L.hll;
+    }
+  }
+}
+
+void AffineTerms::build(const std::vector<const Term*>& terms, const std::unordered_map<const double*, int>& index,
+                        int n, const ClockSet& clocks) {
+  n_robust_ = 0;
+  H_fixed_.setZero(n, n);
+  g_fixed_.setZero(n);
+  std::vector<double> jac;
+  std::vector<double*> jptr;
+  TermJacobian tj;
+  std::vector<int> cols, idx;
+  Eigen::MatrixXd J, JtJ;
+  Eigen::VectorXd Jtr;
+  for (const Term* t : terms) {
+    evaluate(*t, index, clocks, jac, jptr, &tj);
+    if (tj.local_block) throw std::logic_error("AffineTerms: a term with an inverse depth is not affine");
+    cols.clear();
+    idx.clear();
+    for (int a = 0; a < static_cast<int>(tj.idx.size()); ++a) {
+      if (tj.idx[a] < 0) continue;  // a held offset
+      cols.push_back(a);
+      idx.push_back(tj.idx[a]);
+    }
+    J = tj.J(Eigen::all, cols);
+    // Coefficient-wise products: a term has 3 to 24 columns, where a general product's packing
+    // costs more than the arithmetic.
+    JtJ.noalias() = J.transpose().lazyProduct(J);
+    Jtr.noalias() = J.transpose().lazyProduct(tj.r);
+    if (t->robust) {
+      // The entries of the last window are overwritten: their storage stays.
+      if (n_robust_ == robust_.size()) robust_.emplace_back();
+      Robust& r = robust_[n_robust_++];
+      r.idx = idx;
+      r.J = J;
+      r.JtJ = JtJ;
+      r.r0 = tj.r;
+      r.Jtr0 = Jtr;
+      continue;
+    }
+    for (std::size_t a = 0; a < idx.size(); ++a) {
+      g_fixed_[idx[a]] += Jtr[static_cast<Eigen::Index>(a)];
+      for (std::size_t c = 0; c < idx.size(); ++c)
+        H_fixed_(idx[a], idx[c]) += JtJ(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(c));
+    }
+  }
+}
+
+void AffineTerms::normal_equations(const Eigen::VectorXd& dx, const ceres::LossFunction* loss, Eigen::MatrixXd* Hout,
+                                   Eigen::VectorXd* gout) const {
+  Eigen::MatrixXd& H = *Hout;
+  Eigen::VectorXd& g = *gout;
+  H = H_fixed_;
+  g = g_fixed_;
+  g.noalias() += H_fixed_.selfadjointView<Eigen::Lower>() * dx;
+  // Plain loops over the term's few columns: the indexed temporaries of Eigen expressions were
+  // a heap allocation per term and step.
+  for (std::size_t k = 0; k < n_robust_; ++k) {
+    const Robust& t = robust_[k];
+    const int m = static_cast<int>(t.idx.size()), rows = static_cast<int>(t.r0.size());
+    double s = 0.0;
+    for (int i = 0; i < rows; ++i) {
+      double ri = t.r0[i];
+      for (int a = 0; a < m; ++a) ri += t.J(i, a) * dx[t.idx[a]];
+      s += ri * ri;
+    }
+    double rho[3];
+    loss->Evaluate(s, rho);
+    const double w = std::max(rho[1], 0.0);
+    for (int a = 0; a < m; ++a) {
+      double jtr = t.Jtr0[a];
+      for (int c = 0; c < m; ++c) jtr += t.JtJ(c, a) * dx[t.idx[c]];
+      g[t.idx[a]] += w * jtr;
+      for (int c = 0; c < m; ++c) H(t.idx[c], t.idx[a]) += w * t.JtJ(c, a);
     }
   }
 }
