@@ -76,11 +76,15 @@ struct AngularSolveOptions {
   int huber_iterations = 3;          // convex warm-up iterations (only without a robust start)
   int ransac_hypotheses = 40;        // minimal-set hypotheses of the LMedS start; 0: none
   int ransac_score_flows = 400;      // flows (or patches) scoring each hypothesis, at most
-  double ransac_skip_ratio = 1.0;    // no hypotheses when the warm start scores within this
+  double ransac_skip_ratio = 1.25;   // no hypotheses when the warm start scores within this
                                      // ratio of the previous solve's score; 0: always drawn.
-                                     // 10 s twins, TE back rad/s, worst change against always:
-                                     // 1.0: +1.6% (dji2), 1.1: +7.4% (dji2), 1.5: hand2 2 s
-                                     // 0.073 -> 0.13
+                                     // The median of ~400 |e| has a relative error of about 6%,
+                                     // so at 1.0 noise alone sent half the solves to the search;
+                                     // 1.25 is ~4 of those errors, and a failed warm start scores
+                                     // several times worse. 10 s twins (twist-bench accuracy),
+                                     // TE back rad/s, 1.25 against 1.0: -1.7% (road1) to +1.5%
+                                     // (road2); searches 52% -> 12% of the solves. (1.5 once
+                                     // lost hand2 2 s: 0.073 -> 0.13.)
   int ransac_search_every = 10;      // the front-end asks for the hypotheses at least every N solves
   std::uint32_t seed = 1;            // of the hypothesis sampling (deterministic)
   int max_iterations = 20;           // IRLS iterations in all
