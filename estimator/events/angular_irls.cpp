@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -43,6 +44,22 @@ struct State {
   std::vector<std::uint8_t> elim;
 };
 
+// Whether a patch's rows constrain its rho_k: h = sum W a^2 (+ prior) against hb = sum W |b|^2.
+// v = 0 (or a patch seen along v) leaves rho_k unobservable and irrelevant: not eliminated.
+bool constrains_rho(double h, double hb) { return h > 1e-20 * hb && h > 0; }
+
+// The median of the per-row depths rho_i = (y_i - b_i^T w) / a_i over the rows rows[0, m) with
+// a_i != 0 (none: nullopt). cand is scratch.
+std::optional<double> median_depth(const Rows& R, const int* rows, int m, const Vec3& w, std::vector<double>& cand) {
+  cand.clear();
+  for (int j = 0; j < m; ++j) {
+    const int i = rows[j];
+    if (R.a[i] != 0.0) cand.push_back((R.y[i] - R.b[i].dot(w)) / R.a[i]);
+  }
+  if (cand.empty()) return std::nullopt;
+  return kth_smallest(cand.data(), cand.size(), cand.size() / 2);
+}
+
 // One patch's share of the normal equations in (w, rho_k), over its rows with W > 0:
 //   Hbb = sum W b b^T, rb = sum W b y, h = sum W a^2 + prior_h, u = sum W a b,
 //   q = sum W a y + prior_h prior_m, hb = sum W |b|^2,
@@ -52,8 +69,7 @@ struct PatchSums {
   Vec3 rb = Vec3::Zero(), u = Vec3::Zero();
   double h = 0, q = 0, hb = 0;
   int first = -1;  // the patch's first row with W > 0 (-1: none)
-  // v = 0 (or a patch seen along v) leaves rho_k unobservable and irrelevant: not eliminated.
-  bool eliminates() const { return h > 1e-20 * hb && h > 0; }
+  bool eliminates() const { return constrains_rho(h, hb); }
   Mat3 H() const { return eliminates() ? Mat3(Hbb - u * u.transpose() / h) : Hbb; }
   Vec3 y() const { return eliminates() ? Vec3(rb - u * (q / h)) : rb; }
 };
@@ -112,7 +128,7 @@ void solve_rho(const Rows& R, const std::vector<double>& W, State& st) {
       q += W[i] * R.a[i] * (R.y[i] - R.b[i].dot(st.w));
       hb += W[i] * R.b[i].squaredNorm();
     }
-    if (h > 1e-20 * hb && h > 0) {  // PatchSums::eliminates
+    if (constrains_rho(h, hb)) {
       st.elim[k] = 1;
       st.rho[k] = q / h;
     }
@@ -128,18 +144,19 @@ void robust_rho(const Rows& R, State& st) {
   st.elim.assign(static_cast<std::size_t>(K), 0);
   std::vector<double> cand;
   for (int k = 0; k < K; ++k) {
-    cand.clear();
     double hb = 0, h = 0;
     for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
       const int i = R.groups.order[j];
       const double wi = 1.0 / R.var0[i];
       h += wi * R.a[i] * R.a[i];
       hb += wi * R.b[i].squaredNorm();
-      if (R.a[i] != 0.0) cand.push_back((R.y[i] - R.b[i].dot(st.w)) / R.a[i]);
     }
-    if (!(h > 1e-20 * hb && h > 0) || cand.empty()) continue;
-    st.rho[k] = kth_smallest(cand.data(), cand.size(), cand.size() / 2);
-    st.elim[k] = 1;
+    if (!constrains_rho(h, hb)) continue;
+    const int m = R.groups.start[k + 1] - R.groups.start[k];
+    if (const auto rho = median_depth(R, R.groups.order.data() + R.groups.start[k], m, st.w, cand)) {
+      st.rho[k] = *rho;
+      st.elim[k] = 1;
+    }
   }
 }
 
@@ -185,7 +202,6 @@ class LmedsScorer {
     start_.push_back(0);
     for (int k = 0; k < K; ++k) {
       double hb = 0, h = 0;
-      bool any_a = false;
       for (int j = R.groups.start[k]; j < R.groups.start[k + 1]; ++j) {
         const int i = R.groups.order[j];
         if (!subset[i]) continue;
@@ -193,10 +209,9 @@ class LmedsScorer {
         const double wi = 1.0 / R.var0[i];
         h += wi * R.a[i] * R.a[i];
         hb += wi * R.b[i].squaredNorm();
-        any_a = any_a || R.a[i] != 0.0;
       }
       start_.push_back(static_cast<int>(rows_.size()));
-      elim_.push_back(h > 1e-20 * hb && h > 0 && any_a);  // robust_rho's test, on the subset
+      elim_.push_back(constrains_rho(h, hb));  // robust_rho's test, on the subset
     }
     e_.resize(rows_.size());
   }
@@ -207,14 +222,7 @@ class LmedsScorer {
     const Rows& R = R_;
     for (std::size_t k = 0; k + 1 < start_.size(); ++k) {
       double rho = 0.0;
-      if (elim_[k]) {
-        cand_.clear();
-        for (int j = start_[k]; j < start_[k + 1]; ++j) {
-          const int i = rows_[j];
-          if (R.a[i] != 0.0) cand_.push_back((R.y[i] - R.b[i].dot(w)) / R.a[i]);
-        }
-        rho = kth_smallest(cand_.data(), cand_.size(), cand_.size() / 2);
-      }
+      if (elim_[k]) rho = median_depth(R, rows_.data() + start_[k], start_[k + 1] - start_[k], w, cand_).value_or(0.0);
       for (int j = start_[k]; j < start_[k + 1]; ++j) {
         const int i = rows_[j];
         const double r = R.b[i].dot(w) + rho * R.a[i] - R.y[i];
@@ -234,7 +242,7 @@ class LmedsScorer {
   const Rows& R_;
   std::vector<int> rows_;          // the scoring rows, by patch
   std::vector<int> start_;         // K + 1 offsets into rows_
-  std::vector<std::uint8_t> elim_; // the patch's rho is its median depth (else 0)
+  std::vector<std::uint8_t> elim_; // the patch constrains rho: its median depth (else 0)
   std::vector<double> cand_, e_;
 };
 
