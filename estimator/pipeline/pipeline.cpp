@@ -153,11 +153,12 @@ void EstimatorSummary::print(std::ostream& os) const {
 
 namespace {
 
+// Events read from the file at a time (see feed_sequence).
+constexpr std::size_t kReadEvents = 1 << 14;
+
 // The body-clock merge of the sequence's streams, as the Pipeline contract asks: the events
 // before each scan, then the scan (a scan goes before the events of its own instant). Both
 // streams are read as they are fed; drain() takes the outputs after every feed.
-constexpr std::size_t kReadEvents = 1 << 14;
-
 template <class Drain>
 void feed_sequence(Pipeline& pipe, const SequenceStreams& in, bool radar, bool events, const SequenceInfo& info,
                    const EstimatorOptions& opt, Progress& progress, Drain drain) {

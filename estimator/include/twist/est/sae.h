@@ -108,6 +108,7 @@ class Sae {
   TimeNs window_ns_;
   TimeNs refractory_ns_;
   TimeNs latest_ = kEmpty;
+  // Adaptive window: events counted since block_start_.
   TimeNs block_start_ = kEmpty;
   long block_count_ = 0;
   double rate_ = 0.0;
