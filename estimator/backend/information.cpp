@@ -266,4 +266,20 @@ Marginal marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
   return m;
 }
 
+void diffuse_block(Eigen::MatrixXd* H, Eigen::VectorXd* b, int first, int size, double var) {
+  const int n = static_cast<int>(H->rows());
+  if (H->cols() != n || b->size() != n || first < 0 || size < 0 || first + size > n)
+    throw std::invalid_argument("diffuse_block: block out of range");
+  if (!(var > 0.0) || size == 0) return;
+  Eigen::MatrixXd M = H->block(first, first, size, size);
+  M.diagonal().array() += 1.0 / var;
+  const Eigen::LLT<Eigen::MatrixXd> llt(M);
+  const Eigen::MatrixXd Hs = H->middleCols(first, size);  // H_:s
+  const Eigen::MatrixXd X = llt.solve(Hs.transpose());    // M^-1 H_s:
+  const Eigen::VectorXd y = llt.solve(b->segment(first, size));
+  H->noalias() -= Hs * X;
+  *H = 0.5 * (*H + H->transpose()).eval();
+  b->noalias() -= Hs * y;
+}
+
 }  // namespace twist::est

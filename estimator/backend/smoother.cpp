@@ -43,6 +43,7 @@ struct FixedLagSmoother::Impl {
   SmootherStats stats;
   ClockSet clocks;
   Knots knots;
+  GyroBias gyro;
   std::unique_ptr<WindowSolver> solver;
   TimeNs out_period = 0;  // 0: no output
   TimeNs update_period = 0;
@@ -65,7 +66,7 @@ struct FixedLagSmoother::Impl {
       throw std::invalid_argument("smoother options: " + bad);
     out_period = opt.output_rate_hz > 0 ? std::max<TimeNs>(1, s_to_ns(1.0 / opt.output_rate_hz)) : 0;
     update_period = opt.update_rate_hz > 0 ? s_to_ns(1.0 / opt.update_rate_hz) : 0;
-    const WindowState state{opt, stats, clocks, knots};
+    const WindowState state{opt, stats, clocks, knots, gyro};
     solver = opt.linear() ? make_linear_solver(state) : make_ceres_solver(state);
   }
 
@@ -122,6 +123,7 @@ struct FixedLagSmoother::Impl {
     has_estimate = false;
     knots.clear();
     solver->reset();
+    gyro.used = false;  // its estimate stays, the prior's mean after the gap
     newest_at_update = std::numeric_limits<TimeNs>::min();
   }
 
@@ -257,6 +259,7 @@ struct FixedLagSmoother::Impl {
   }
 
   double offset_sigma_ns(int id) const { return has_estimate ? factor.offset_sigma_ns(id) : nan(); }
+  Vec3 gyro_bias_sigma() const { return has_estimate ? factor.gyro_bias_sigma() : Vec3::Constant(nan()); }
   double offset_ns(int id) const {
     const Clock* c = clocks.find(id);
     return c == nullptr ? 0.0 : c->offset_s * 1e9;
@@ -280,6 +283,10 @@ void FixedLagSmoother::set_radar_time_offset(int radar, TimeNs offset_ns) {
   if (impl_->started) throw std::logic_error("set_radar_time_offset: call it before the first add()");
   impl_->clocks.clock(radar_clock(radar)).offset_s = ns_to_s(offset_ns);
 }
+void FixedLagSmoother::set_imu_time_offset(TimeNs offset_ns) {
+  if (impl_->started) throw std::logic_error("set_imu_time_offset: call it before the first add()");
+  impl_->clocks.clock(kImuClock).offset_s = ns_to_s(offset_ns);
+}
 double FixedLagSmoother::camera_time_offset_ns() const { return impl_->offset_ns(kCameraClock); }
 double FixedLagSmoother::radar_time_offset_ns(int radar) const { return impl_->offset_ns(radar_clock(radar)); }
 double FixedLagSmoother::camera_time_offset_sigma_ns() const { return impl_->offset_sigma_ns(kCameraClock); }
@@ -289,6 +296,7 @@ double FixedLagSmoother::radar_time_offset_sigma_ns(int radar) const {
 
 Admission FixedLagSmoother::add(const RadarVelocityMeasurement& m) { return impl_->add(m); }
 Admission FixedLagSmoother::add(const AngularVelocityMeasurement& m) { return impl_->add(m); }
+Admission FixedLagSmoother::add(const GyroMeasurement& m) { return impl_->add(m); }
 Admission FixedLagSmoother::add(const DopplerScanMeasurement& m) { return impl_->add(m); }
 Admission FixedLagSmoother::add(const NormalFlowPatchMeasurement& m) { return impl_->add(m); }
 
@@ -318,6 +326,15 @@ TwistSample FixedLagSmoother::twist_at(TimeNs t) const {
 TwistEstimate FixedLagSmoother::estimate_at(TimeNs t) const {
   impl_->check_query(t);
   return impl_->estimate(t, true);
+}
+Vec3 FixedLagSmoother::gyro_bias_sigma() const { return impl_->gyro_bias_sigma(); }
+Vec3 FixedLagSmoother::gyro_bias() const {
+  const Vec3 sd = impl_->gyro_bias_sigma();
+  const double prior = impl_->opt.gyro_bias_prior_sigma;
+  Vec3 b = impl_->gyro.b;
+  for (int c = 0; c < 3; ++c)
+    if (!(sd[c] < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd[c]))) b[c] = nan();
+  return b;
 }
 const SmootherOptions& FixedLagSmoother::options() const { return impl_->opt; }
 const SmootherStats& FixedLagSmoother::stats() const { return impl_->stats; }

@@ -18,10 +18,10 @@ std::string pose_problem(const Pose& T) {
   if (std::abs(T.q.norm() - 1.0) > 1e-6) return "extrinsic quaternion is not unit";
   return "";
 }
-std::string rotation_problem(const Mat3& R) {
+std::string rotation_problem(const Mat3& R, const char* name) {
   if (!R.allFinite()) return "rotation has NaN or infinite values";
   if ((R.transpose() * R - Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0.0)
-    return "R_BC is not a rotation matrix";
+    return std::string(name) + " is not a rotation matrix";
   return "";
 }
 
@@ -102,9 +102,17 @@ std::string check(const RadarVelocityMeasurement& m, const SmootherOptions& opt,
 }
 
 std::string check(const AngularVelocityMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count) {
-  if (auto p = rotation_problem(m.R_BC); !p.empty()) return "angular velocity: " + p;
+  if (auto p = rotation_problem(m.R_BC, "R_BC"); !p.empty()) return "angular velocity: " + p;
   if (auto why = weights_for(opt, m.w_C, m.cov, opt.angular_weight, L); !why.empty())
     return "angular velocity" + at(m.t) + ": " + why;
+  *count = 1;
+  return "";
+}
+
+std::string check(const GyroMeasurement& m, const SmootherOptions&, Whitening* L, long* count) {
+  if (auto p = rotation_problem(m.R_BS, "R_BS"); !p.empty()) return "gyro: " + p;
+  // Never fixed weights: the bias prior and its walk are in rad/s, so the gyro's noise must be too.
+  if (auto why = whitening_3d(m.w_S, m.cov, L); !why.empty()) return "gyro" + at(m.t) + ": " + why;
   *count = 1;
   return "";
 }
@@ -128,6 +136,7 @@ std::string check(const NormalFlowPatchMeasurement& m, const SmootherOptions& op
 
 int clock_of(const RadarVelocityMeasurement& m) { return radar_clock(m.radar); }
 int clock_of(const AngularVelocityMeasurement&) { return kCameraClock; }
+int clock_of(const GyroMeasurement&) { return kImuClock; }
 int clock_of(const DopplerScanMeasurement& m) { return radar_clock(m.radar); }
 int clock_of(const NormalFlowPatchMeasurement&) { return kCameraClock; }
 
@@ -140,6 +149,15 @@ Item make_item(const RadarVelocityMeasurement& m, Whitening&& L) {
 Item make_item(const AngularVelocityMeasurement& m, Whitening&& L) {
   Item it = item_of(Kind::kAngular, m.t, clock_of(m));
   it.angular = m;
+  it.L = std::move(L);
+  return it;
+}
+Item make_item(const GyroMeasurement& m, Whitening&& L) {
+  Item it = item_of(Kind::kGyro, m.t, clock_of(m));
+  it.angular.t = m.t;
+  it.angular.w_C = m.w_S;
+  it.angular.cov = m.cov;
+  it.angular.R_BC = m.R_BS;
   it.L = std::move(L);
   return it;
 }
@@ -158,6 +176,7 @@ long& accepted_count(SmootherStats& stats, Kind kind) {
   switch (kind) {
     case Kind::kRadar: return stats.radar_velocities;
     case Kind::kAngular: return stats.angular_velocities;
+    case Kind::kGyro: return stats.gyro_samples;
     case Kind::kDoppler: return stats.doppler_detections;
     case Kind::kFlow: break;
   }

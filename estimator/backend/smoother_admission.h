@@ -14,7 +14,7 @@ namespace twist::est::detail {
 
 using Whitening = Eigen::Matrix<double, -1, 3>;
 
-enum class Kind { kRadar, kAngular, kDoppler, kFlow };
+enum class Kind { kRadar, kAngular, kGyro, kDoppler, kFlow };
 
 // A measurement that passed its checks, as the solvers keep it (the Ceres solver stores it for
 // relinearisation; the linear solver folds it into the normal equations at once).
@@ -23,7 +23,7 @@ struct Item {
   TimeNs t = 0;
   int clock = 0;
   RadarVelocityMeasurement radar;
-  AngularVelocityMeasurement angular;
+  AngularVelocityMeasurement angular;  // kAngular; kGyro as w_C = w_S, R_BC = R_BS
   DopplerScanMeasurement doppler;
   NormalFlowPatchMeasurement flow;
   Whitening L;
@@ -38,18 +38,21 @@ struct Item {
 // flows of a patch.
 std::string check(const RadarVelocityMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 std::string check(const AngularVelocityMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
+std::string check(const GyroMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 std::string check(const DopplerScanMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 std::string check(const NormalFlowPatchMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 
 // The clock a measurement is stamped on.
 int clock_of(const RadarVelocityMeasurement& m);
 int clock_of(const AngularVelocityMeasurement& m);
+int clock_of(const GyroMeasurement& m);
 int clock_of(const DopplerScanMeasurement& m);
 int clock_of(const NormalFlowPatchMeasurement& m);
 
 // A checked measurement as the solvers take it.
 Item make_item(const RadarVelocityMeasurement& m, Whitening&& L);
 Item make_item(const AngularVelocityMeasurement& m, Whitening&& L);
+Item make_item(const GyroMeasurement& m, Whitening&& L);
 Item make_item(const DopplerScanMeasurement& m, Whitening&& L);
 Item make_item(const NormalFlowPatchMeasurement& m, Whitening&& L);
 

@@ -63,6 +63,8 @@ class CeresWindowSolver final : public WindowSolver {
     const TimeNs s = s_.knots.first_active;
     marginalise_knot(terms_, s, s_.knots.vk(s), s_.knots.wk(s), s_.clocks, loss_.get(),
                      s_.opt.observability_eps, &prior_);
+    diffuse_prior(&prior_, s_.gyro.data(), gyro_bias_step_variance(s_.opt, s_.knots.dt_s),
+                  s_.opt.observability_eps);
   }
   void end_update() override {
     terms_.clear();  // they point into the items erased next
@@ -73,6 +75,7 @@ class CeresWindowSolver final : public WindowSolver {
     items_.clear();
     prior_ = Prior();
     for (auto& [id, c] : s_.clocks.all()) c.in_prior = false;
+    s_.gyro.in_prior = false;
   }
   TimeNs held_segment() const override { return held_segment_; }
 
@@ -84,6 +87,7 @@ class CeresWindowSolver final : public WindowSolver {
   void add_item_terms(Item& it, std::vector<Term>* terms);
   void add_smoothness_terms(std::vector<Term>* terms);
   void add_clock_priors();
+  void add_gyro_bias_prior();
   std::vector<Term> build_terms(bool flush);
   bool offset_observable(int id) const;
   void minimise(ceres::Problem& problem, const std::vector<double*>& free_clocks, bool settled);
@@ -192,6 +196,12 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
   switch (it.kind) {
     case Kind::kRadar: push(make_radar_velocity_cost(it.radar, it.L, st), blocks(true), true); break;
     case Kind::kAngular: push(make_angular_velocity_cost(it.angular, it.L, st), blocks(false), true); break;
+    case Kind::kGyro: {
+      auto bl = blocks(false);
+      bl.push_back(s_.gyro.data());
+      push(make_gyro_cost(it.angular, it.L, st), bl, true);
+      break;
+    }
     case Kind::kDoppler: {
       const auto& m = it.doppler;
       for (std::size_t i = 0; i < m.points.size(); ++i) {
@@ -251,19 +261,22 @@ void CeresWindowSolver::add_clock_priors() {
     bool used = false;
     for (const auto& it : items_) used |= it.clock == id;
     if (!used) continue;
-    const double sig = s_.opt.time_offset_prior_sigma_ns * 1e-9;
-    const int m = static_cast<int>(prior_.A.rows()), n = static_cast<int>(prior_.A.cols());
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m + 1, n + 1);
-    A.topLeftCorner(m, n) = prior_.A;
-    A(m, n) = 1.0 / sig;
-    Eigen::VectorXd cc(m + 1);
-    cc.head(m) = prior_.c;
-    cc[m] = -c.offset_s / sig;
-    prior_.A = A;
-    prior_.c = cc;
-    prior_.blocks.push_back(&c.offset_s);
-    prior_.sizes.push_back(1);
+    append_prior(&prior_, &c.offset_s, 1, s_.opt.time_offset_prior_sigma_ns * 1e-9);
     c.in_prior = true;
+  }
+}
+
+// The gyro bias's prior N(b_0, sigma^2) joins the marginalisation prior with its first sample.
+void CeresWindowSolver::add_gyro_bias_prior() {
+  GyroBias& g = s_.gyro;
+  if (g.in_prior) return;
+  bool used = false;
+  for (const auto& it : items_) used |= it.kind == Kind::kGyro;
+  if (!used) return;
+  g.used = true;
+  if (s_.opt.gyro_bias_prior_sigma > 0.0) {
+    append_prior(&prior_, g.data(), 3, s_.opt.gyro_bias_prior_sigma);
+    g.in_prior = true;
   }
 }
 
@@ -273,6 +286,7 @@ std::vector<Term> CeresWindowSolver::build_terms(bool flush) {
   for (auto& it : items_) add_item_terms(it, &terms);
   add_smoothness_terms(&terms);
   add_clock_priors();
+  add_gyro_bias_prior();
   if (!prior_.empty()) {
     Term t;
     t.cost.reset(make_linear_cost(prior_.A, prior_.c, prior_.sizes));
@@ -285,12 +299,16 @@ std::vector<Term> CeresWindowSolver::build_terms(bool flush) {
 
 // Structural observability of a clock offset against the radar time base. The camera's: its
 // angular velocities must be compared with w_B seen on the radar clock (radars at two
-// different mounts), or its normal flows with v_B from the radar. A radar's: another radar
+// different mounts) or on the IMU's (held), or its normal flows with v_B from the radar. A radar's: another radar
 // must see the same v_B.
 bool CeresWindowSolver::offset_observable(int id) const {
   std::vector<Vec3> arms;
-  bool flows = false, camera = false, radar_other = false, radar_self = false;
+  bool flows = false, camera = false, radar_other = false, radar_self = false, gyro = false;
   for (const auto& it : items_) {
+    if (it.clock == kImuClock) {
+      gyro = true;
+      continue;
+    }
     if (it.clock == kCameraClock) {
       camera = true;
       flows |= it.kind == Kind::kFlow;
@@ -302,7 +320,7 @@ bool CeresWindowSolver::offset_observable(int id) const {
     for (const auto& a : arms) known |= (a - t).norm() < 1e-6;
     if (!known) arms.push_back(t);
   }
-  if (id == kCameraClock) return camera && (arms.size() >= 2 || (flows && !arms.empty()));
+  if (id == kCameraClock) return camera && (gyro || arms.size() >= 2 || (flows && !arms.empty()));
   return radar_self && radar_other;
 }
 
@@ -380,6 +398,7 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
         K.wk(k)[c] += dx[o + 3 + c];
       }
     }
+    if (factor->gyro_bias_row >= 0) s_.gyro.b += dx.segment<3>(factor->gyro_bias_row);
     ++s_.stats.solver_iterations;
     if (!(dx.dot(H * dx) > 1e-6)) break;
   }
@@ -393,8 +412,9 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
   }
 }
 
-// Rows of the active knots (v, w of each) and after them the estimated offsets that a term
-// holds; those rows go into factor->clock_index when a factor is given.
+// Rows of the active knots (v, w of each), after them the estimated offsets that a term holds,
+// then the gyro bias; those rows go into factor->clock_index and gyro_bias_row when a factor is
+// given.
 std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFactor* factor, int* knot_params,
                                                                      int* n_out) const {
   Knots& K = s_.knots;
@@ -416,12 +436,21 @@ std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFac
     if (factor) factor->clock_index[id] = n;
     index[&c.offset_s] = n++;
   }
+  if (factor) factor->gyro_bias_row = -1;
+  bool bias = false;
+  for (const auto& t : terms_)
+    bias = bias || std::find(t.blocks.begin(), t.blocks.end(), s_.gyro.data()) != t.blocks.end();
+  if (bias) {
+    if (factor) factor->gyro_bias_row = n;
+    index[s_.gyro.data()] = n;
+    n += 3;
+  }
   *n_out = n;
   return index;
 }
 
 // Information of the whole window at the solution: covariance and observability. Layout: the
-// active knots, then the estimated offsets.
+// active knots, the estimated offsets, the gyro bias.
 void CeresWindowSolver::window_information(WindowFactor* factor) {
   int knot_params = 0, n = 0;
   const auto index = window_index(factor, &knot_params, &n);

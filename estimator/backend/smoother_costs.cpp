@@ -93,15 +93,15 @@ class RadarVelocityCost : public ceres::CostFunction {
   SegmentTime seg_;
 };
 
-// Angular velocity.
-//   r = L (w_C^ - R_CB w_B(t + delta)),
-//   dr/dw_j = -L R_CB B_j,   dr/ddelta = -L R_CB dw_B/dt.
+// Angular velocity, and the gyroscope with its bias b (bias block present):
+//   r = L (w_C^ - R_CB w_B(t + delta) [- b]),
+//   dr/dw_j = -L R_CB B_j,   dr/ddelta = -L R_CB dw_B/dt,   dr/db = -L.
 class AngularVelocityCost : public ceres::CostFunction {
  public:
   static ceres::CostFunction* Create(const AngularVelocityMeasurement& m,
                                      const Eigen::Matrix<double, -1, 3>& L,
-                                     const SegmentTime& seg) {
-    return new AngularVelocityCost(m, L, seg);
+                                     const SegmentTime& seg, bool bias) {
+    return new AngularVelocityCost(m, L, seg, bias);
   }
 
   bool Evaluate(double const* const* p, double* residuals, double** jac) const override {
@@ -110,29 +110,36 @@ class AngularVelocityCost : public ceres::CostFunction {
     const Vec3 w = e.value(p);
     const int m = static_cast<int>(L_.rows());
     Eigen::Map<Eigen::VectorXd> r(residuals, m);
-    r = L_ * (w_hat_ - R_CB_ * w);
+    if (bias_) {
+      r = L_ * (w_hat_ - R_CB_ * w - Eigen::Map<const Vec3>(p[kSplineOrder + 1]));
+    } else {
+      r = L_ * (w_hat_ - R_CB_ * w);
+    }
     if (!jac) return true;
     const Eigen::Matrix<double, -1, 3> LR = L_ * R_CB_;
     for (int j = 0; j < kSplineOrder; ++j) {
       if (jac[j]) Jac3(jac[j], m, 3) = -LR * e.B[j];
     }
     if (jac[kSplineOrder]) Eigen::Map<Eigen::VectorXd>(jac[kSplineOrder], m) = -LR * e.rate(p);
+    if (bias_ && jac[kSplineOrder + 1]) Jac3(jac[kSplineOrder + 1], m, 3) = -L_;
     return true;
   }
 
  private:
   AngularVelocityCost(const AngularVelocityMeasurement& m, const Eigen::Matrix<double, -1, 3>& L,
-                      const SegmentTime& seg)
-      : L_(L), R_CB_(m.R_BC.transpose()), seg_(seg) {
+                      const SegmentTime& seg, bool bias)
+      : L_(L), R_CB_(m.R_BC.transpose()), seg_(seg), bias_(bias) {
     for (int i = 0; i < 3; ++i) w_hat_[i] = std::isfinite(m.w_C[i]) ? m.w_C[i] : 0.0;
     set_num_residuals(static_cast<int>(L.rows()));
     for (int j = 0; j < kSplineOrder; ++j) mutable_parameter_block_sizes()->push_back(3);
     mutable_parameter_block_sizes()->push_back(1);
+    if (bias) mutable_parameter_block_sizes()->push_back(3);
   }
   Eigen::Matrix<double, -1, 3> L_;
   Vec3 w_hat_;
   Mat3 R_CB_;
   SegmentTime seg_;
+  bool bias_;
 };
 
 // One Doppler detection (tightly coupled).
@@ -307,7 +314,11 @@ ceres::CostFunction* make_radar_velocity_cost(const RadarVelocityMeasurement& m,
 ceres::CostFunction* make_angular_velocity_cost(const AngularVelocityMeasurement& m,
                                                 const Eigen::Matrix<double, -1, 3>& L,
                                                 const SegmentTime& seg) {
-  return AngularVelocityCost::Create(m, L, seg);
+  return AngularVelocityCost::Create(m, L, seg, false);
+}
+ceres::CostFunction* make_gyro_cost(const AngularVelocityMeasurement& m, const Eigen::Matrix<double, -1, 3>& L,
+                                    const SegmentTime& seg) {
+  return AngularVelocityCost::Create(m, L, seg, true);
 }
 ceres::CostFunction* make_doppler_cost(const Vec3& p, double doppler, double sigma,
                                        const Pose& T_B_S, const SegmentTime& seg) {

@@ -18,8 +18,11 @@ Clock& ClockSet::clock(int id) {
   auto it = clocks_.find(id);
   if (it == clocks_.end()) {
     Clock c;
-    // The reference radar's clock is the time base: estimating it too would leave a gauge.
-    c.free = id == kCameraClock ? camera_free_ : radars_free_ && id != radar_clock(reference_radar_);
+    // The reference radar's clock is the time base: estimating it too would leave a gauge. The
+    // IMU's is held at its stated offset.
+    c.free = id == kImuClock      ? false
+             : id == kCameraClock ? camera_free_
+                                  : radars_free_ && id != radar_clock(reference_radar_);
     it = clocks_.emplace(id, c).first;
   }
   return it->second;

@@ -34,8 +34,9 @@ using Vec4 = Eigen::Matrix<double, kOrder, 1>;
 TimeNs floor_div(TimeNs a, TimeNs b);
 TimeNs ceil_div(TimeNs a, TimeNs b);
 
-// Clock ids: the camera's, then one per radar. A radar index beyond kMaxRadar is a corrupt
+// Clock ids: the IMU's (-1), the camera's, then one per radar. A radar index beyond kMaxRadar is a corrupt
 // input rather than a radar (each index makes a clock).
+constexpr int kImuClock = -1;
 constexpr int kCameraClock = 0;
 constexpr int kMaxRadar = 1000;
 inline int radar_clock(int radar) { return 1 + radar; }
@@ -66,6 +67,14 @@ class ClockSet {
   bool radars_free_ = false;
   int reference_radar_ = 0;
   std::map<int, Clock> clocks_;
+};
+
+// The gyro bias b_g (rad/s): a 3-vector Ceres block like an offset, one value over the window.
+struct GyroBias {
+  Vec3 b = Vec3::Zero();  // current estimate
+  bool used = false;      // a gyro sample has arrived (since the last restart)
+  bool in_prior = false;  // its initial prior has been put into the marginalisation prior
+  double* data() { return b.data(); }
 };
 
 class Knots {

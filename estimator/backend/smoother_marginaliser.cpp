@@ -297,4 +297,33 @@ void marginalise_knot(const std::vector<Term>& terms, TimeNs s, double* v, doubl
     if (t->dead) *t->dead = true;
 }
 
+void append_prior(Prior* prior, double* block, int size, double sigma) {
+  const int m = static_cast<int>(prior->A.rows()), n = static_cast<int>(prior->A.cols());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m + size, n + size);
+  A.topLeftCorner(m, n) = prior->A;
+  Eigen::VectorXd c(m + size);
+  c.head(m) = prior->c;
+  for (int i = 0; i < size; ++i) {
+    A(m + i, n + i) = 1.0 / sigma;
+    c[m + i] = -block[i] / sigma;
+  }
+  prior->A = std::move(A);
+  prior->c = std::move(c);
+  prior->blocks.push_back(block);
+  prior->sizes.push_back(size);
+}
+
+// 1/2 |A x + c|^2 = 1/2 x^T H x - b^T x + const with H = A^T A, b = -A^T c.
+void diffuse_prior(Prior* prior, const double* block, double var, double eps) {
+  if (!(var > 0.0)) return;
+  int first = 0;
+  std::size_t k = 0;
+  for (; k < prior->blocks.size() && prior->blocks[k] != block; ++k) first += prior->sizes[k];
+  if (k == prior->blocks.size()) return;
+  Eigen::MatrixXd H = prior->A.transpose() * prior->A;
+  Eigen::VectorXd b = -prior->A.transpose() * prior->c;
+  diffuse_block(&H, &b, first, prior->sizes[k], var);
+  sqrt_information(H, -b, eps, &prior->A, &prior->c);
+}
+
 }  // namespace twist::est::detail

@@ -83,6 +83,13 @@ class AffineTerms {
   Eigen::VectorXd g_fixed_;
 };
 
+// Appends a new block of `size` values to `prior` with r = (x - x_now) / sigma on each.
+void append_prior(Prior* prior, double* block, int size, double sigma);
+
+// The random walk of `block` (when the prior holds it): its variance grows by var (diffuse_block),
+// the prior then refactored as rows A, c.
+void diffuse_prior(Prior* prior, const double* block, double var, double eps);
+
 // Integrates knot s (blocks v, w) out of `terms` and `prior` into a new `prior`, and marks the
 // measurements of those terms dead.
 void marginalise_knot(const std::vector<Term>& terms, TimeNs s, double* v, double* w,

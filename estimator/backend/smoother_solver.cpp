@@ -103,6 +103,21 @@ double WindowFactor::offset_sigma_ns(int clock_id) const {
   return std::sqrt(std::max(0.0, solve_columns(e)(f->second, 0))) * 1e9;
 }
 
+Vec3 WindowFactor::gyro_bias_sigma() const {
+  Vec3 out = Vec3::Constant(nan());
+  if (gyro_bias_row < 0) return out;
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(n, 3);
+  for (int c = 0; c < 3; ++c) E(gyro_bias_row + c, c) = 1.0;
+  const Eigen::MatrixXd C = quadratic_form(E);
+  for (int c = 0; c < 3; ++c)
+    if (determined(E.col(c))) out[c] = std::sqrt(std::max(0.0, C(c, c)));
+  return out;
+}
+
+double gyro_bias_step_variance(const SmootherOptions& opt, double dt_s) {
+  return opt.gyro_bias_random_walk * opt.gyro_bias_random_walk * dt_s;
+}
+
 double smoothness_weight(const SmootherOptions& opt, double dt_s, bool angular) {
   const double q = angular ? opt.jerk_noise_angular : opt.jerk_noise_linear;
   return q > 0.0 ? 1.0 / (q * q * dt_s * dt_s * dt_s) : 0.0;

@@ -37,6 +37,7 @@ struct WindowFactor {
   std::vector<PsdFactor> factors;
   int n = 0;
   std::map<int, int> clock_index;  // clock id -> its row, for the offsets estimated
+  int gyro_bias_row = -1;          // first of the gyro bias's 3 rows; -1: not in the window
   Eigen::MatrixXd gathered_;       // refactor()'s copy of a group's block, kept for its storage
 
   void compute(const Eigen::MatrixXd& H, double eps);
@@ -47,6 +48,8 @@ struct WindowFactor {
   bool determined(const Eigen::VectorXd& j) const;
   // Standard deviation of an estimated offset; NaN when it is not in the factor or unobserved.
   double offset_sigma_ns(int clock_id) const;
+  // 1-sigma of each gyro bias component; NaN when it is not in the factor or unobserved.
+  Vec3 gyro_bias_sigma() const;
 };
 
 // What the solvers share with the smoother (owned by it; the references outlive the solver).
@@ -55,10 +58,14 @@ struct WindowState {
   SmootherStats& stats;
   ClockSet& clocks;
   Knots& knots;
+  GyroBias& gyro;
 };
 
 // Smoothness information weight c = 1 / (q^2 dt^3) of one spline (0: no prior).
 double smoothness_weight(const SmootherOptions& opt, double dt_s, bool angular);
+
+// Variance the gyro bias gains while one knot leaves the window: q_b^2 dt.
+double gyro_bias_step_variance(const SmootherOptions& opt, double dt_s);
 
 struct SolveMode {
   bool flush = false;         // end of data: nothing may be held back

@@ -71,4 +71,11 @@ struct Marginal {
 Marginal marginalize(const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
                      const std::vector<int>& drop, double eps);
 
+// A random walk of the variables [first, first + size) of the Gaussian 1/2 x^T H x - b^T x:
+// their covariance grows by var I while the mean stays. In information form (Woodbury),
+//   M = H_ss + I / var,   H' = H - H_:s M^-1 H_s:,   b' = b - H_:s M^-1 b_s,
+// exact for any PSD H (it is the marginal of x, x_s' = x_s + n over the old x_s), and no change
+// for var = 0.
+void diffuse_block(Eigen::MatrixXd* H, Eigen::VectorXd* b, int first, int size, double var);
+
 }  // namespace twist::est

@@ -27,6 +27,16 @@ struct AngularVelocityMeasurement {
   Mat3 R_BC = Mat3::Identity();   // camera orientation in B
 };
 
+// One gyroscope sample w_S = R_SB w_B + b_g + noise at stamp t, b_g the gyro's slowly
+// drifting bias (a state of the smoother). A NaN component is not measured (a saturated axis):
+// its row and column of cov are ignored.
+struct GyroMeasurement {
+  TimeNs t = 0;                   // stamp on the IMU's clock
+  Vec3 w_S = Vec3::Zero();        // rad/s, in the IMU frame S
+  Mat3 cov = Mat3::Identity();    // (rad/s)^2 of the white noise of one sample
+  Mat3 R_BS = Mat3::Identity();   // IMU orientation in B
+};
+
 // One radar scan, each detection a residual (tightly coupled). A static point at p gives the
 // Doppler d = -p^T v_S / |p|.
 struct DopplerScanMeasurement {

@@ -4,6 +4,7 @@
 // Loosely coupled residuals (a measurement stamped t on a sensor clock is taken at t + delta):
 //   radar velocity  r = v_S^ - R_SB (v_B(t + delta_r) + w_B(t + delta_r) x t_BS)
 //   angular         r = w_C^ - R_CB w_B(t + delta_c)
+//   gyroscope       r = w_S^ - R_SB w_B(t + delta_i) - b_g        (b_g: a slow state, below)
 // weighted by the front-end covariances (or the paper's fixed weights). Tightly coupled:
 //   Doppler         r = d_i + h_i^T R_SB (v_B + w_B x t_BS)                 (d = -h^T v_S)
 //   normal flow     r = n^T B(x) w_C + rho_k n^T A(x) v_C - s              (rho_k per patch)
@@ -16,6 +17,12 @@
 // batch solve of all the data). Otherwise the window is solved with Ceres (clock offsets as slow
 // states, per-patch inverse depths, robust losses) and leaving knots are marginalised into a
 // linear prior at the current estimate.
+//
+// Gyro bias. b_g is one 3-vector over the window, with the prior N(b_0, gyro_bias_prior_sigma^2)
+// when the first gyro sample arrives, and a random walk between windows: each knot that leaves
+// adds q_b^2 dt to its variance (q_b = gyro_bias_random_walk), an exact step of the Gaussian in
+// information form (diffuse_block). The data observe it where something else measures w_B (the
+// camera, or radars through their lever arms).
 //
 // Streaming: add measurements (in time order per stream; anything older than the window is
 // refused), call update() when update_due(), take_output() for samples at the output rate once
@@ -80,6 +87,11 @@ struct SmootherOptions {
   double max_sigma_angular = 1.0;        // rad/s: an output component with a larger standard
                                          //   deviation is NaN: the spline extrapolated it past
                                          //   its data (0: no limit; outputs with covariance)
+  double gyro_bias_prior_sigma = 0.1;   // rad/s, prior on each gyro bias component at its first
+                                         //   sample (and after a restart); 0: none, then a gyro
+                                         //   alone leaves w_B and the bias unobserved
+  double gyro_bias_random_walk = 1e-4;   // rad/s^2/sqrt(Hz), the bias's drift between windows
+                                         //   (the pipeline takes the IMU calibration's, if stated)
   double max_sigma_linear = 10.0;        // m/s, the same for v_B; wide, since one radar alone
                                          //   gives v_y through the prior on w and its lever arm
                                          //   (nuScenes front radar: 1.5 to 2.5 m/s, and wanted)
@@ -118,6 +130,7 @@ struct SmootherStats {
   long radar_velocities = 0;     // accepted, per kind
   long angular_velocities = 0;
   long doppler_detections = 0;
+  long gyro_samples = 0;
   long normal_flows = 0;
   long rejected_old = 0;         // older than the window
   long rejected_invalid = 0;     // NaN, bad covariance, empty, ...
@@ -143,6 +156,7 @@ class FixedLagSmoother {
   // them before the first add().
   void set_camera_time_offset(TimeNs offset_ns);
   void set_radar_time_offset(int radar, TimeNs offset_ns);
+  void set_imu_time_offset(TimeNs offset_ns);
   double camera_time_offset_ns() const;          // current estimate
   double radar_time_offset_ns(int radar) const;
   double camera_time_offset_sigma_ns() const;    // NaN when not estimated
@@ -150,6 +164,7 @@ class FixedLagSmoother {
 
   Admission add(const RadarVelocityMeasurement& m);
   Admission add(const AngularVelocityMeasurement& m);
+  Admission add(const GyroMeasurement& m);
   Admission add(const DopplerScanMeasurement& m);      // needs tightly_coupled
   Admission add(const NormalFlowPatchMeasurement& m);  // needs tightly_coupled
 
@@ -169,6 +184,12 @@ class FixedLagSmoother {
   TimeNs query_end_ns() const;
   TwistSample twist_at(TimeNs t) const;
   TwistEstimate estimate_at(TimeNs t) const;  // covariance inside the active window, else NaN
+
+  // The gyro bias estimate (rad/s) and its 1-sigma from the last solve; NaN before any gyro
+  // sample, and on a component whose sigma the data have not brought below half the prior's
+  // (then it is the prior's value, not an estimate).
+  Vec3 gyro_bias() const;
+  Vec3 gyro_bias_sigma() const;
 
   const SmootherOptions& options() const;
   const SmootherStats& stats() const;

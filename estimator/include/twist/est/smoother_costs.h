@@ -5,6 +5,7 @@
 // Every measurement sits in one spline segment i: its knots are blocks, in this order,
 //   radar velocity, Doppler:  v_i..v_{i+3} (3 each), w_i..w_{i+3} (3 each), delta (1)
 //   angular velocity:         w_i..w_{i+3} (3 each), delta (1)
+//   gyroscope:                w_i..w_{i+3} (3 each), delta (1), b_g (3)
 //   normal flow:              v_i..v_{i+3}, w_i..w_{i+3}, delta (1), rho (1)
 // delta is the clock offset of the measurement's stream in seconds. The time inside the segment
 // is u = (t_rel_s + delta) / dt_s; while delta moves inside one solve u may leave [0, 1] by a
@@ -43,6 +44,9 @@ ceres::CostFunction* make_radar_velocity_cost(const RadarVelocityMeasurement& m,
 ceres::CostFunction* make_angular_velocity_cost(const AngularVelocityMeasurement& m,
                                                 const Eigen::Matrix<double, -1, 3>& L,
                                                 const SegmentTime& seg);
+// r = L (w_S^ - R_SB w_B - b_g): a gyro sample given as w_C = w_S, R_BC = R_BS.
+ceres::CostFunction* make_gyro_cost(const AngularVelocityMeasurement& m,
+                                    const Eigen::Matrix<double, -1, 3>& L, const SegmentTime& seg);
 // r = (d + h^T R_SB (v_B + w_B x t_BS)) / sigma, h = p / |p|.
 ceres::CostFunction* make_doppler_cost(const Vec3& p, double doppler, double sigma,
                                        const Pose& T_B_S, const SegmentTime& seg);
