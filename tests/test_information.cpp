@@ -7,6 +7,7 @@
 
 #include "twist/est/information.h"
 
+using twist::est::diffuse_block;
 using twist::est::marginalize;
 using twist::est::PsdFactor;
 using Eigen::MatrixXd;
@@ -214,4 +215,63 @@ TEST(Information, BandedRankDeficientFallsBackToThePseudoInverse) {
   const VectorXd x = f.solve(b);
   EXPECT_LT((H * x - b).norm(), 1e-6 * b.norm());
   EXPECT_FALSE(f.determined(z));
+}
+
+TEST(Information, DiffusedBlockAddsItsVarianceToTheCovariance) {
+  // Full rank: the covariance form of a random walk is C' = C + var I on the block, the mean stays.
+  std::mt19937 rng(7);
+  const MatrixXd J = random_matrix(30, 9, rng);
+  MatrixXd H = J.transpose() * J;
+  VectorXd b = random_matrix(9, 1, rng);
+  const MatrixXd C = H.inverse();
+  const VectorXd x = H.ldlt().solve(b);
+  const double var = 0.37;
+  diffuse_block(&H, &b, 6, 3, var);
+  MatrixXd Cexp = C;
+  Cexp.bottomRightCorner(3, 3).diagonal().array() += var;
+  EXPECT_LT((H.inverse() - Cexp).norm(), 1e-9 * Cexp.norm());
+  EXPECT_LT((H.ldlt().solve(b) - x).norm(), 1e-9 * x.norm());
+}
+
+TEST(Information, DiffusedBlockOfASingularMatrixIsTheAugmentedMarginal) {
+  // Rank-deficient H (a direction no datum reached): the closed form must equal the definition,
+  // x_s' = x_s + n with n ~ N(0, var I), then x_s integrated out (an independent computation
+  // with marginalize()).
+  std::mt19937 rng(8);
+  const MatrixXd J = random_matrix(5, 8, rng);  // rank 5 of 8
+  const MatrixXd H0 = J.transpose() * J;
+  const VectorXd b0 = J.transpose() * random_matrix(5, 1, rng);
+  const double var = 0.05;
+  const int first = 2, size = 3;
+  // Augmented over (x, x_s'): + 1/2 (x_s' - x_s)^T (x_s' - x_s) / var.
+  MatrixXd Ha = MatrixXd::Zero(11, 11);
+  Ha.topLeftCorner(8, 8) = H0;
+  VectorXd ba = VectorXd::Zero(11);
+  ba.head(8) = b0;
+  for (int i = 0; i < size; ++i) {
+    Ha(first + i, first + i) += 1.0 / var;
+    Ha(8 + i, 8 + i) += 1.0 / var;
+    Ha(first + i, 8 + i) -= 1.0 / var;
+    Ha(8 + i, first + i) -= 1.0 / var;
+  }
+  const auto m = marginalize(Ha, ba, {first, first + 1, first + 2}, 1e-12);
+  // m.keep is 0, 1, 5, 6, 7, then 8, 9, 10 (the new x_s): put x_s' back in its place.
+  const std::vector<int> order = {0, 1, 5, 6, 7, 2, 3, 4};
+  MatrixXd Hexp(8, 8);
+  VectorXd bexp(8);
+  for (int i = 0; i < 8; ++i) {
+    bexp[order[i]] = m.b[i];
+    for (int j = 0; j < 8; ++j) Hexp(order[i], order[j]) = m.H(i, j);
+  }
+  MatrixXd H = H0;
+  VectorXd b = b0;
+  diffuse_block(&H, &b, first, size, var);
+  EXPECT_LT((H - Hexp).norm(), 1e-10 * Hexp.norm());
+  EXPECT_LT((b - bexp).norm(), 1e-10 * bexp.norm());
+  // No walk, no change; a block outside the matrix is refused.
+  MatrixXd H2 = H0;
+  VectorXd b2 = b0;
+  diffuse_block(&H2, &b2, first, size, 0.0);
+  EXPECT_EQ((H2 - H0).norm(), 0.0);
+  EXPECT_THROW(diffuse_block(&H2, &b2, 6, 3, var), std::invalid_argument);
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -70,6 +71,15 @@ struct Scenario {
   Mat3 R_BC = Eigen::AngleAxisd(0.4, Vec3(0.2, 1.0, -0.3).normalized()).toRotationMatrix();
   TimeNs camera_offset = 0;   // a camera sample stamped t happened at t + camera_offset
   double angular_outliers = 0.0;  // fraction replaced by gross errors
+  TimeNs camera_until = std::numeric_limits<TimeNs>::max();  // no camera samples after it
+  double gyro_hz = 0.0;       // 0: no gyro
+  double sigma_g = 0.0048;    // rad/s per axis and sample (3.4e-4 rad/s/sqrt(Hz) at 200 Hz)
+  Vec3 gyro_bias = Vec3(0.05, -0.03, 0.04);  // rad/s, constant unless gyro_walk
+  double gyro_walk = 0.0;     // rad/s^2/sqrt(Hz): the bias's random walk
+  Mat3 R_BS = Eigen::AngleAxisd(-0.7, Vec3(0.5, -0.2, 1.0).normalized()).toRotationMatrix();
+  double gyro_outliers = 0.0; // fraction replaced by gross errors
+  double gyro_range = 0.0;    // rad/s: components beyond it saturate (fed as NaN); 0: none
+  TimeNs imu_offset = 0;      // a gyro sample stamped t happened at t + imu_offset
   bool noise = true;
   std::uint32_t seed = 1;
 };
@@ -77,7 +87,8 @@ struct Scenario {
 struct RunResult {
   std::vector<TwistEstimate> out;
   double front_err_v = 0.0, front_err_w = 0.0;  // mean |front-end - truth|
-  int n_radar = 0, n_cam = 0;
+  int n_radar = 0, n_cam = 0, n_gyro = 0;
+  Vec3 bias_end = Vec3::Zero();  // the gyro's true bias at the end
 };
 
 Vec3 radar_vS(const Truth& truth, const Radar& r, TimeNs t) {
@@ -92,10 +103,30 @@ RunResult run(FixedLagSmoother& s, const Truth& truth, const Scenario& su, TimeN
   RunResult res;
   const TimeNs rp = s_to_ns(1.0 / su.radar_hz);
   const TimeNs cp = su.camera_hz > 0 ? s_to_ns(1.0 / su.camera_hz) : 0;
-  TimeNs tr = t_begin, tc = t_begin + 1'234'567 + su.camera_offset;
-  while (tr <= t_end || (cp > 0 && tc <= t_end)) {
-    const bool radar_next = cp == 0 || (tr <= t_end && tr <= tc);
-    if (radar_next) {
+  const TimeNs gp = su.gyro_hz > 0 ? s_to_ns(1.0 / su.gyro_hz) : 0;
+  const TimeNs cam_end = std::min(t_end, su.camera_until);
+  TimeNs tr = t_begin, tc = t_begin + 1'234'567 + su.camera_offset, tg = t_begin + 321'000;
+  Vec3 bias = su.gyro_bias;
+  constexpr TimeNs kNone = std::numeric_limits<TimeNs>::max();
+  while (tr <= t_end || (cp > 0 && tc <= cam_end) || (gp > 0 && tg <= t_end)) {
+    const TimeNs next_r = tr <= t_end ? tr : kNone;
+    const TimeNs next_c = cp > 0 && tc <= cam_end ? tc : kNone;
+    const TimeNs next_g = gp > 0 && tg <= t_end ? tg : kNone;
+    if (next_g < next_r && next_g < next_c) {
+      GyroMeasurement m;
+      m.t = tg - su.imu_offset;  // stamped on the IMU clock
+      m.R_BS = su.R_BS;
+      m.w_S = su.R_BS.transpose() * truth.w(tg) + bias;
+      if (su.noise) m.w_S += su.sigma_g * Vec3(N(rng), N(rng), N(rng));
+      if (U(rng) < su.gyro_outliers) m.w_S += 3.0 * Vec3(N(rng), N(rng), N(rng));
+      m.cov = Mat3::Identity() * su.sigma_g * su.sigma_g;
+      for (int i = 0; i < 3; ++i)
+        if (su.gyro_range > 0 && std::abs(m.w_S[i]) >= su.gyro_range) m.w_S[i] = nan();
+      EXPECT_TRUE(s.add(m).accepted);
+      ++res.n_gyro;
+      bias += su.gyro_walk * std::sqrt(ns_to_s(gp)) * Vec3(N(rng), N(rng), N(rng));
+      tg += gp;
+    } else if (next_r <= next_c) {
       for (std::size_t k = 0; k < su.radars.size(); ++k) {
         const Radar& r = su.radars[k];
         RadarVelocityMeasurement m;
@@ -137,6 +168,7 @@ RunResult run(FixedLagSmoother& s, const Truth& truth, const Scenario& su, TimeN
   }
   s.flush();
   for (auto& e : s.take_output()) res.out.push_back(e);
+  res.bias_end = bias;
   if (res.n_radar) res.front_err_v /= static_cast<double>(res.n_radar / su.radars.size());
   if (res.n_cam) res.front_err_w /= res.n_cam;
   return res;
@@ -527,6 +559,195 @@ TEST(Smoother, AngularGapLongerThanTheSplineBridgesIsNaN) {
   }
   EXPECT_GE(finite_gap, 2);  // the spline bridges the first milliseconds
   EXPECT_GT(nan_after, 100);  // 160 samples from 1.2 to 2 s
+}
+
+// ------------------------------------------------------------------ gyroscope
+
+namespace {
+
+// The three window solvers: exact linear, IRLS on a robust loss, Ceres (tightly_coupled routes
+// loose measurements through it).
+std::vector<std::pair<const char*, SmootherOptions>> solver_variants(SmootherOptions o) {
+  SmootherOptions irls = o, ceres = o;
+  o.loss = SmootherLoss::kNone;
+  irls.loss = SmootherLoss::kCauchy;
+  ceres.loss = SmootherLoss::kNone;
+  ceres.tightly_coupled = true;
+  return {{"linear", o}, {"irls", irls}, {"ceres", ceres}};
+}
+
+}  // namespace
+
+TEST(Smoother, GyroAndCameraRecoverTheSplineAndTheGyroBiasExactly) {
+  // Exact data, no bias prior, no walk: the camera and the gyro disagree by exactly the bias, so
+  // every solver must return the spline and the bias to numerical precision, with the IMU's
+  // clock offset applied.
+  SmootherOptions o = exact_options();
+  o.gyro_bias_prior_sigma = 0.0;
+  o.gyro_bias_random_walk = 0.0;
+  const Truth truth = spline_truth(o.knot_spacing_ns, 2 * kNsPerS, 21);
+  Scenario su;
+  su.noise = false;
+  su.radar_hz = 200.0;
+  su.gyro_hz = 200.0;
+  su.imu_offset = 3 * kMs + 123;
+  for (const auto& [name, opt] : solver_variants(o)) {
+    FixedLagSmoother s(opt);
+    s.set_imu_time_offset(su.imu_offset);
+    const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+    ASSERT_GT(r.out.size(), 350u) << name;
+    EXPECT_EQ(s.stats().gyro_samples, r.n_gyro) << name;
+    const Errors e = errors(r.out, truth);
+    EXPECT_LT(e.max_v, 1e-6) << name;
+    EXPECT_LT(e.max_w, 1e-6) << name;
+    EXPECT_LT((s.gyro_bias() - su.gyro_bias).norm(), 1e-8) << name << ": " << s.gyro_bias().transpose();
+    EXPECT_TRUE(s.gyro_bias_sigma().allFinite()) << name;
+  }
+}
+
+TEST(Smoother, GyroBiasOfFiveHundredthsRecoveredWithinFiveThousandthsInTwoSeconds) {
+  // Issue 20's target on the smoother alone: a 0.05 rad/s bias, a realistic gyro (ADIS16448
+  // white noise 3.4e-4 rad/s/sqrt(Hz) at 200 Hz, walk 3.9e-5 rad/s^2/sqrt(Hz)) and a camera
+  // front-end of 0.02 rad/s per axis at 500 Hz, motion outside the model. After 2 s the bias is
+  // within 0.005 rad/s on every axis, and within 4 of its own sigmas.
+  SmootherOptions o;
+  o.gyro_bias_random_walk = 3.8785e-5;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  su.gyro_walk = 3.8785e-5;
+  su.gyro_bias = Vec3(0.05, -0.05, 0.05);
+  const Truth truth = sine_truth();
+  for (const auto& [name, opt] : solver_variants(o)) {
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+      su.seed = seed;
+      FixedLagSmoother s(opt);
+      const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+      const Vec3 err = s.gyro_bias() - r.bias_end, sd = s.gyro_bias_sigma();
+      std::cout << name << " seed " << seed << ": bias error " << err.transpose() << " rad/s, sigma "
+                << sd.transpose() << "\n";
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_LT(std::abs(err[c]), 0.005) << name << " seed " << seed << " axis " << c;
+        EXPECT_LT(std::abs(err[c]), 4.0 * sd[c]) << name << " seed " << seed << " axis " << c;
+      }
+    }
+  }
+}
+
+TEST(Smoother, GyroCarriesTheAngularVelocityThroughACameraGap) {
+  // The camera stops at 1 s (sky, a still phase); the gyro goes on. Camera alone, the spline
+  // cannot bridge 1.5 s (AngularGapLongerThanTheSplineBridgesIsNaN); with the gyro, w_B stays
+  // finite and right: its error is the bias's uncertainty after 1 s of camera (a few 1e-3) plus
+  // the gyro's white noise over a knot (4.8e-3 / sqrt(4)), each output within its covariance.
+  SmootherOptions o;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  su.camera_until = 1 * kNsPerS;
+  const Truth truth = sine_truth();
+  for (const auto& [name, opt] : solver_variants(o)) {
+    FixedLagSmoother s(opt);
+    const RunResult r = run(s, truth, su, 0, 2500 * kMs);
+    int n = 0;
+    double sum = 0.0, nees = 0.0;
+    for (const auto& x : r.out) {
+      if (x.t < 1200 * kMs || x.t > 2400 * kMs) continue;
+      ASSERT_TRUE(x.w.allFinite()) << name << " t " << x.t;
+      const Vec3 dw = x.w - truth.w(x.t);
+      sum += dw.norm();
+      nees += dw.dot(x.cov.bottomRightCorner<3, 3>().ldlt().solve(dw));
+      ++n;
+    }
+    ASSERT_GT(n, 200) << name;
+    std::cout << name << ": gap mean |w error| " << sum / n << " rad/s, NEES " << nees / n << "\n";
+    EXPECT_LT(sum / n, 0.01) << name;
+    // Correlated over the whole gap (one bias error), so a wide band around 3.
+    EXPECT_LT(nees / n, 12.0) << name;
+  }
+}
+
+TEST(Smoother, GyroOutliersAreRejectedByTheRobustLoss) {
+  // 5% of the gyro samples carry errors of about 5 rad/s: with the Cauchy loss the bias and w_B
+  // keep the accuracy of a clean run's bounds (as in the bias test).
+  SmootherOptions o;
+  o.loss = SmootherLoss::kCauchy;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  su.gyro_outliers = 0.05;
+  const Truth truth = sine_truth();
+  FixedLagSmoother s(o);
+  const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+  const Errors e = errors(r.out, truth, 200 * kMs);
+  std::cout << "gyro outliers: mean |w error| " << e.mean_w << " rad/s, bias error "
+            << (s.gyro_bias() - r.bias_end).transpose() << "\n";
+  EXPECT_LT(e.mean_w, 0.01);
+  for (int c = 0; c < 3; ++c) EXPECT_LT(std::abs(s.gyro_bias()[c] - r.bias_end[c]), 0.005) << c;
+}
+
+TEST(Smoother, SaturatedGyroAxesAreLeftOutAndTheCameraCarriesThem) {
+  // |w_S| beyond 1 rad/s on an axis saturates it (fed as NaN, as the pipeline does with a
+  // clipped sample): those axes come from the camera alone, the others from both.
+  SmootherOptions o;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  su.gyro_range = 1.0;
+  const Truth truth = sine_truth();
+  FixedLagSmoother s(o);
+  const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+  EXPECT_EQ(s.stats().gyro_samples, r.n_gyro);
+  EXPECT_EQ(s.stats().rejected_invalid, 0);
+  const Errors e = errors(r.out, truth, 200 * kMs);
+  std::cout << "saturated gyro: mean |w error| " << e.mean_w << " rad/s\n";
+  EXPECT_LT(e.mean_w, 0.01);
+  for (const auto& x : r.out) EXPECT_TRUE(x.w.allFinite()) << x.t;
+}
+
+TEST(Smoother, GyroAloneLeavesTheBiasAtItsPriorAndSaysSo) {
+  // Nothing but the gyro measures w_B: the bias is not observable. With the prior, w_B carries
+  // the prior's sigma (0.1 rad/s) and the bias is reported NaN (not an estimate); without it,
+  // w_B itself is NaN.
+  SmootherOptions o;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  su.camera_hz = 0.0;
+  su.radars = {Radar{}};  // at B's origin: no lever arm, no w
+  const Truth truth = sine_truth();
+  {
+    FixedLagSmoother s(o);
+    const RunResult r = run(s, truth, su, 0, 1 * kNsPerS);
+    EXPECT_TRUE(std::isnan(s.gyro_bias().x()));
+    const TwistEstimate& x = r.out.at(r.out.size() / 2);
+    EXPECT_TRUE(x.w.allFinite());
+    EXPECT_NEAR(std::sqrt(x.cov(3, 3)), o.gyro_bias_prior_sigma, 0.01);
+  }
+  o.gyro_bias_prior_sigma = 0.0;
+  FixedLagSmoother s(o);
+  const RunResult r = run(s, truth, su, 0, 1 * kNsPerS);
+  EXPECT_TRUE(std::isnan(s.gyro_bias().x()));
+  EXPECT_TRUE(std::isnan(r.out.at(r.out.size() / 2).w.x()));
+  EXPECT_TRUE(r.out.at(r.out.size() / 2).v.allFinite());
+}
+
+TEST(Smoother, RefusesBadGyroSamplesWithReasons) {
+  FixedLagSmoother s((SmootherOptions()));
+  GyroMeasurement g;
+  g.t = 10 * kMs;
+  g.cov = Mat3::Identity() * 1e-4;
+  g.w_S = Vec3::Constant(nan());
+  EXPECT_NE(s.add(g).reason.find("no finite component"), std::string::npos);
+  g.w_S = Vec3(0.1, std::numeric_limits<double>::infinity(), 0.0);
+  EXPECT_NE(s.add(g).reason.find("infinite"), std::string::npos);
+  g.w_S = Vec3(0.1, 0.2, 0.3);
+  g.R_BS = Mat3::Identity() * 2.0;
+  EXPECT_NE(s.add(g).reason.find("R_BS is not a rotation"), std::string::npos);
+  g.R_BS = Mat3::Identity();
+  g.cov = -Mat3::Identity();
+  EXPECT_NE(s.add(g).reason.find("not positive definite"), std::string::npos);
+  EXPECT_EQ(s.stats().rejected_invalid, 4);
+  EXPECT_EQ(s.stats().gyro_samples, 0);
+  // Nothing was lost: a good sample after them is taken, and the clock is fixed from then on.
+  g.cov = Mat3::Identity() * 1e-4;
+  EXPECT_TRUE(s.add(g).accepted);
+  EXPECT_EQ(s.stats().gyro_samples, 1);
+  EXPECT_THROW(s.set_imu_time_offset(1), std::logic_error);
 }
 
 TEST(Smoother, PlanarRadarLeavesVzNaN) {

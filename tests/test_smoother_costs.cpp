@@ -124,6 +124,39 @@ TEST(SmootherCosts, AngularVelocityValueAndJacobians) {
   expect_jacobians_ok(*cost, p);
 }
 
+TEST(SmootherCosts, GyroValueAndJacobians) {
+  // r = L (w_S^ - R_SB w_B - b_g): the angular residual with the bias block after the offset.
+  Fixture f;
+  AngularVelocityMeasurement m;  // a gyro sample: w_C = w_S, R_BC = R_BS
+  m.t = f.t_stamp;
+  m.R_BC = random_pose(f.rng).R();
+  m.w_C = Vec3(0.3, -0.2, 1.1);
+  Mat3 C;
+  C << 4e-4, 1e-4, 0, 1e-4, 9e-4, 0, 0, 0, 1e-4;
+  Eigen::Matrix<double, -1, 3> L;
+  ASSERT_EQ(whitening_3d(m.w_C, C, &L), "");
+  std::unique_ptr<ceres::CostFunction> cost(make_gyro_cost(m, L, f.st()));
+  ASSERT_EQ(cost->parameter_block_sizes().size(), 6u);
+  EXPECT_EQ(cost->parameter_block_sizes().back(), 3);
+  std::array<double, 3> b = {0.05, -0.02, 0.01};
+  auto p = f.params(false);
+  p.push_back(b.data());
+  Eigen::Vector3d r;
+  ASSERT_TRUE(cost->Evaluate(p.data(), r.data(), nullptr));
+  const Vec3 bg(b[0], b[1], b[2]);
+  EXPECT_LT((r - L * (m.w_C - m.R_BC.transpose() * f.w.value(f.tau()) - bg)).norm(), 1e-10);
+  expect_jacobians_ok(*cost, p);
+  // A saturated axis (NaN) leaves two rows, and its column out of the Jacobians.
+  m.w_C.y() = nan();
+  Mat3 Cn = C;
+  Cn.row(1).setConstant(nan());
+  Cn.col(1).setConstant(nan());
+  ASSERT_EQ(whitening_3d(m.w_C, Cn, &L), "");
+  std::unique_ptr<ceres::CostFunction> c2(make_gyro_cost(m, L, f.st()));
+  EXPECT_EQ(c2->num_residuals(), 2);
+  expect_jacobians_ok(*c2, p);
+}
+
 TEST(SmootherCosts, DopplerIsZeroForAStaticPointAndJacobiansMatch) {
   Fixture f;
   const Pose T = random_pose(f.rng);
