@@ -71,11 +71,14 @@ const Fields<ImuCalibration>& imu_fields() {
   using I = ImuCalibration;
   static const Fields<I> f = Fields<I>()
       .section("T_B_S", &I::T_B_S, pose_fields(), "IMU frame in B")
+      .time("time_offset_ns", &I::time_offset_ns, "a sample stamped t happened at t + offset on the body clock")
       .value("rate_hz", &I::rate_hz, "Hz", "sample rate", gt(0))
       .value("gyro_noise", &I::gyro_noise, "rad/s/sqrt(Hz)", "gyroscope noise density", ge(0))
       .value("acc_noise", &I::acc_noise, "m/s^2/sqrt(Hz)", "accelerometer noise density", ge(0))
       .value("gyro_bias_rw", &I::gyro_bias_rw, "rad/s^2/sqrt(Hz)", "gyroscope bias random walk", ge(0))
-      .value("acc_bias_rw", &I::acc_bias_rw, "m/s^3/sqrt(Hz)", "accelerometer bias random walk", ge(0));
+      .value("acc_bias_rw", &I::acc_bias_rw, "m/s^3/sqrt(Hz)", "accelerometer bias random walk", ge(0))
+      .value("gyro_range", &I::gyro_range, "rad/s", "gyroscope full scale: an axis at it is clipped (0: none stated)", ge(0))
+      .value("acc_range", &I::acc_range, "m/s^2", "accelerometer full scale (0: none stated)", ge(0));
   return f;
 }
 
@@ -175,11 +178,14 @@ void write_sequence_info(const fs::path& file, const SequenceInfo& info) {
     const auto& i = *info.imu;
     YAML::Node n;
     n["T_B_S"] = pose_node(i.T_B_S);
+    n["time_offset_ns"] = i.time_offset_ns;
     n["rate_hz"] = i.rate_hz;
     n["gyro_noise"] = i.gyro_noise;
     n["acc_noise"] = i.acc_noise;
     n["gyro_bias_rw"] = i.gyro_bias_rw;
     n["acc_bias_rw"] = i.acc_bias_rw;
+    n["gyro_range"] = i.gyro_range;
+    n["acc_range"] = i.acc_range;
     root["imu"] = n;
   }
   YAML::Emitter em;

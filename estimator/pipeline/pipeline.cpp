@@ -74,6 +74,9 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .value("use_radar", &S::use_radar, "", "run the radar front-end on radar.csv when present")
       .value("use_events", &S::use_events, "", "run the event front-end on the events when present")
       .value("run_smoother", &S::run_smoother, "", "fuse into twist.csv (false: front-ends only)")
+      .value("use_imu", &S::use_imu, "", "fuse the gyroscope of imu.csv when present")
+      .value("gyro_noise", &S::gyro_noise, "rad/s/sqrt(Hz)", "gyro white noise where sequence.yaml states none", io::gt(0))
+      .value("gyro_range", &S::gyro_range, "rad/s", "gyro full scale where sequence.yaml states none (0: none)", io::ge(0))
       .value("radar_plain_lsq", &S::radar_plain_lsq, "", "baseline: plain least squares on every detection")
       .value("min_doppler_sigma", &S::min_doppler_sigma, "m/s", "floor of a radar's Doppler noise, stated or found", io::ge(0))
       .value("noise_memory_scans", &S::noise_memory_scans, "", "unknown noise: last scans pooled into a radar's scale", io::ge(1))
@@ -126,7 +129,19 @@ void EstimatorSummary::print(std::ostream& os) const {
   os << "  events: " << events << " -> " << fits_ok << " normal flows (" << fits_attempted << " fits tried) -> "
      << angular_estimates << " angular estimates (" << warm_starts_kept << " from the warm start alone, "
      << still_estimates << " still: w = 0 in a quiet view)\n";
-  if (imu_samples) os << "  imu: " << imu_samples << " samples (validated, not fused)\n";
+  if (imu_samples) {
+    os << "  imu: " << imu_samples << " samples, " << gyro_fused << " gyro samples fused";
+    if (gyro_saturated) os << " (" << gyro_saturated << " axes at full scale left out)";
+    if (gyro_bias_sigma.allFinite()) {
+      os << "; gyro bias";
+      for (int i = 0; i < 3; ++i)
+        os << " " << "xyz"[i] << " " << std::setprecision(3)
+           << (std::isfinite(gyro_bias[i]) ? io::number_text(gyro_bias[i]) : std::string("unobserved")) << " +- "
+           << gyro_bias_sigma[i];
+      os << " rad/s";
+    }
+    os << "\n";
+  }
   for (const auto& n : doppler_noise)
     os << "  radar " << n.radar << ": Doppler noise unstated, found " << std::setprecision(3) << n.doppler
        << " m/s (median of its last scans; " << n.scans << " scans)\n";
@@ -163,11 +178,14 @@ template <class Drain>
 void feed_sequence(Pipeline& pipe, const SequenceStreams& in, bool radar, bool events, const SequenceInfo& info,
                    const EstimatorOptions& opt, Progress& progress, Drain drain) {
   const TimeNs cam_offset = info.camera ? info.camera->time_offset_ns : 0;
+  const TimeNs imu_offset = info.imu ? info.imu->time_offset_ns : 0;
   std::vector<Event> buf;
   std::size_t buf_pos = 0;
   bool events_done = !events;
   RadarScan scan;
   bool have_scan = radar && in.scans(scan);
+  ImuSample imu;
+  bool have_imu = in.imu && in.imu(imu);
   while (true) {
     if (!events_done && buf_pos == buf.size()) {
       buf_pos = 0;
@@ -179,11 +197,17 @@ void feed_sequence(Pipeline& pipe, const SequenceStreams& in, bool radar, bool e
       }
     }
     const bool have_event = !events_done && buf_pos < buf.size();
-    if (!have_event && !have_scan) break;
+    if (!have_event && !have_scan && !have_imu) break;
     const TimeNs scan_t = have_scan ? scan.t + info.radars[scan.radar].time_offset_ns : INT64_MAX;
-    if (have_event && buf[buf_pos].t + cam_offset < scan_t) {
+    const TimeNs imu_t = have_imu ? imu.t + imu_offset : INT64_MAX;
+    const TimeNs event_t = have_event ? buf[buf_pos].t + cam_offset : INT64_MAX;
+    if (have_imu && imu_t <= scan_t && imu_t <= event_t) {
+      pipe.feed_imu(&imu, 1);  // an IMU sample before the scan and the events of its instant
+      have_imu = in.imu(imu);
+    } else if (have_event && event_t < scan_t) {
+      const TimeNs until = std::min(scan_t, imu_t);
       std::size_t end = buf_pos;
-      while (end < buf.size() && buf[end].t + cam_offset < scan_t) ++end;
+      while (end < buf.size() && buf[end].t + cam_offset < until) ++end;
       pipe.feed_events(buf.data() + buf_pos, end - buf_pos);
       buf_pos = end;
       progress.show(buf[end - 1].t + cam_offset);
@@ -233,9 +257,13 @@ EstimatorSummary run_estimator(const SequenceInfo& info, const SequenceStreams& 
   }
   EstimatorOptions run = opt;
   run.use_events = events;  // no event front-end without events (the camera's offset still counts)
-  Pipeline pipe(info.camera, info.radars, run);
+  const bool imu = opt.use_imu && static_cast<bool>(in.imu);
+  if (imu && !info.imu) throw InputError(in.imu_name, "", "IMU data but the sequence defines no imu");
+  Pipeline pipe(info.camera, info.radars, run, imu ? info.imu : std::nullopt);
   Progress progress(opt.progress && log, 0, std::max<TimeNs>(info.duration_ns, 1));
-  feed_sequence(pipe, in, radar, events, info, opt, progress, [&] { take(pipe); });
+  SequenceStreams fed = in;
+  if (!imu) fed.imu = nullptr;  // use_imu false: the IMU-free path, as if there were no imu.csv
+  feed_sequence(pipe, fed, radar, events, info, opt, progress, [&] { take(pipe); });
   progress.done();
   const std::size_t scans = pipe.summary().scans;
   if (scans == 0 && pipe.summary().events == 0)
@@ -289,8 +317,22 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const EstimatorOpti
     events.emplace(paths.events, info.camera->width, info.camera->height,
                    io::EventFileOptions{opt.events_format, opt.events_camera});
   }
+  std::vector<ImuSample> imu;
+  std::size_t imu_next = 0;
+  if (opt.use_imu && !paths.imu.empty()) {
+    if (!info.imu) throw InputError(paths.yaml.string(), "", "imu.csv exists but sequence.yaml defines no imu");
+    imu = io::read_imu_csv(paths.imu);  // small: 200 Hz is 40 MB an hour
+  }
   SequenceStreams in;
   in.name = paths.dir.string();
+  if (!imu.empty()) {
+    in.imu = [&](ImuSample& s) {
+      if (imu_next == imu.size()) return false;
+      s = imu[imu_next++];
+      return true;
+    };
+    in.imu_name = paths.imu.string();
+  }
   if (radar) {
     in.scans = [&](RadarScan& s) { return radar->read(s); };
     in.radar_name = paths.radar.string();

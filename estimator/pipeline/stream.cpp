@@ -74,7 +74,7 @@ std::array<bool, 3> radar_observed_rotation(const std::vector<RadarCalibration>&
 }  // namespace
 
 Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::vector<RadarCalibration>& radars,
-                   const EstimatorOptions& options)
+                   const EstimatorOptions& options, const std::optional<ImuCalibration>& imu)
     : options_(options), radars_(radars), camera_(camera) {
   if (options_.event_chunk == 0) throw InputError("pipeline options", "event_chunk", "must be positive");
   for (auto& r : radars_) {
@@ -83,14 +83,23 @@ Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::ve
   }
   noise_.assign(radars_.size(), DopplerNoiseTracker(options_.noise_memory_scans));
   if (options_.use_events && camera_) efe_.emplace(*camera_, options_.events);
+  if (imu && options_.use_imu && options_.run_smoother) {
+    imu_ = imu;
+    // The stated sensor wins over the defaults; what is not stated falls back to the options.
+    if (imu->gyro_bias_rw > 0) options_.smoother.gyro_bias_random_walk = imu->gyro_bias_rw;
+    if (!(imu_->gyro_range > 0)) imu_->gyro_range = options_.gyro_range;
+    const double density = imu->gyro_noise > 0 ? imu->gyro_noise : options_.gyro_noise;
+    gyro_sigma_ = density * std::sqrt(imu->rate_hz);
+  }
   if (options_.run_smoother) {
     smoother_.emplace(options_.smoother);
     if (camera_) smoother_->set_camera_time_offset(camera_->time_offset_ns);
+    if (imu_) smoother_->set_imu_time_offset(imu_->time_offset_ns);
     for (std::size_t r = 0; r < radars_.size(); ++r)
       smoother_->set_radar_time_offset(static_cast<int>(r), radars_[r].time_offset_ns);
   }
   tight_ = smoother_ && options_.smoother.tightly_coupled;
-  if (smoother_ && !efe_) {
+  if (smoother_ && !efe_ && !imu_) {
     w_observed_ = radar_observed_rotation(radars_);
     const bool any3d = std::any_of(radars_.begin(), radars_.end(), [](const RadarCalibration& r) { return r.dims == 3; });
     prior_w_ = any3d ? Vec3::Zero() : Vec3(nan(), nan(), 0.0);
@@ -172,23 +181,56 @@ TimeNs Pipeline::body_time(const RadarVelocityMeasurement& m) const {
   return m.t + radars_.at(static_cast<std::size_t>(m.radar)).time_offset_ns;
 }
 
+bool Pipeline::holding() const { return efe_ && !camera_started_ && options_.events.still.enabled; }
+
+// Held at most as long as the front-end keeps quiet slices for its first estimates.
+TimeNs Pipeline::hold_span() const {
+  return s_to_ns(options_.events.still.backfill_slices / options_.events.output_rate_hz);
+}
+
 void Pipeline::add_radar(RadarVelocityMeasurement m) {
-  const bool hold = efe_ && !camera_started_ && options_.events.still.enabled;
-  if (!hold) {
+  if (!holding()) {
     smoother_->add(m);
     return;
   }
   held_radar_.push_back(std::move(m));
-  // Held at most as long as the front-end keeps quiet slices for its first estimates.
-  const TimeNs span = s_to_ns(options_.events.still.backfill_slices / options_.events.output_rate_hz);
-  release_radar(body_time(held_radar_.back()) - span);
+  release_radar(body_time(held_radar_.back()) - hold_span());
 }
 
-// Hands the held radar measurements at or before body time up_to to the smoother, oldest first.
+// A gyro sample as the smoother takes it: an axis at the full scale is clipped, its value a
+// bound and not a rate, so it is left out (NaN) and w_B there comes from the camera.
+void Pipeline::add_gyro(const ImuSample& s) {
+  GyroMeasurement m;
+  m.t = s.t;
+  m.w_S = s.gyro;
+  m.cov = Mat3::Identity() * gyro_sigma_ * gyro_sigma_;
+  m.R_BS = imu_->T_B_S.R();
+  const double range = imu_->gyro_range;
+  for (int i = 0; i < 3; ++i) {
+    if (range > 0 && std::abs(m.w_S[i]) >= range * (1.0 - 1e-9)) {
+      m.w_S[i] = nan();
+      ++sum_.gyro_saturated;
+    }
+  }
+  if (!m.w_S.array().isFinite().any()) return;  // every axis clipped: nothing measured
+  if (!holding()) {
+    if (smoother_->add(m)) ++sum_.gyro_fused;
+    return;
+  }
+  held_gyro_.push_back(m);
+  release_radar(held_gyro_.back().t + imu_->time_offset_ns - hold_span());
+}
+
+// Hands the held radar measurements and gyro samples at or before body time up_to to the
+// smoother, oldest first.
 void Pipeline::release_radar(TimeNs up_to) {
   while (!held_radar_.empty() && body_time(held_radar_.front()) <= up_to) {
     smoother_->add(held_radar_.front());
     held_radar_.pop_front();
+  }
+  while (!held_gyro_.empty() && held_gyro_.front().t + imu_->time_offset_ns <= up_to) {
+    if (smoother_->add(held_gyro_.front())) ++sum_.gyro_fused;
+    held_gyro_.pop_front();
   }
 }
 
@@ -308,7 +350,7 @@ void Pipeline::lever_arm_rate(Vec3& w, Mat3& Sw) const {
 // do measure w_B it is the weaker by far. On the components the radars can move: w_z for 2-D
 // radars (level in B), all three once one radar is 3-D.
 void Pipeline::add_angular_prior(TimeNs t) {
-  if (!(options_.radar_only_angular_prior > 0.0)) return;
+  if (!(options_.radar_only_angular_prior > 0.0) || imu_) return;  // the gyro measures w_B
   const TimeNs dt = options_.smoother.knot_spacing_ns;
   // One prior per knot, each sqrt(1 s / dt) wider: the spline is smooth over many knots, so
   // together they hold w_B to the stated sigma over a second of data, not to sigma / sqrt(knots).
@@ -335,6 +377,7 @@ void Pipeline::feed_imu(const ImuSample* s, std::size_t n) {
     }
     last_imu_t_ = s[i].t;
     ++sum_.imu_samples;
+    if (imu_) add_gyro(s[i]);
   }
 }
 
@@ -427,6 +470,10 @@ EstimatorSummary Pipeline::summary() const {
   }
   if (smoother_) {
     s.smoother = smoother_->stats();
+    if (imu_) {
+      s.gyro_bias = smoother_->gyro_bias();
+      s.gyro_bias_sigma = smoother_->gyro_bias_sigma();
+    }
     const SmootherOptions& so = options_.smoother;
     if (so.estimate_time_offsets && camera_)
       s.time_offsets.push_back({"camera", smoother_->camera_time_offset_ns(), smoother_->camera_time_offset_sigma_ns()});

@@ -130,11 +130,14 @@ pyb::dict dict_of(const SequenceInfo& info) {
     const auto& i = *info.imu;
     pyb::dict imu;
     imu["T_B_S"] = pose_dict(i.T_B_S);
+    imu["time_offset_ns"] = i.time_offset_ns;
     imu["rate_hz"] = i.rate_hz;
     imu["gyro_noise"] = i.gyro_noise;
     imu["acc_noise"] = i.acc_noise;
     imu["gyro_bias_rw"] = i.gyro_bias_rw;
     imu["acc_bias_rw"] = i.acc_bias_rw;
+    imu["gyro_range"] = i.gyro_range;
+    imu["acc_range"] = i.acc_range;
     d["imu"] = imu;
   } else {
     d["imu"] = pyb::none();

@@ -17,6 +17,8 @@ ImuOptions ImuOptions::realistic() {
   o.accelerometer_noise_density = 4.0e-3;
   o.accelerometer_random_walk = 6.0e-3;
   o.accelerometer_turn_on_bias = 0.196;
+  o.gyroscope_range = 2000.0 * M_PI / 180.0;
+  o.accelerometer_range = 16.0 * 9.80665;
   return o;
 }
 
@@ -37,6 +39,8 @@ const io::Fields<ImuOptions>& ImuOptions::fields() {
       .value("accelerometer_noise_density", &S::accelerometer_noise_density, "m/s^2/sqrt(Hz)", "white noise", io::ge(0))
       .value("accelerometer_random_walk", &S::accelerometer_random_walk, "m/s^3/sqrt(Hz)", "bias random walk", io::ge(0))
       .value("accelerometer_turn_on_bias", &S::accelerometer_turn_on_bias, "m/s^2", "sigma of the initial bias", io::ge(0))
+      .value("gyroscope_range", &S::gyroscope_range, "rad/s", "full scale: each axis clips at +-it (0: none)", io::ge(0))
+      .value("accelerometer_range", &S::accelerometer_range, "m/s^2", "full scale (0: none)", io::ge(0))
       .value("seed", &S::seed, "", "noise seed");
   return f;
 }
@@ -55,6 +59,8 @@ ImuCalibration ImuOptions::calibration() const {
   c.acc_noise = accelerometer_noise_density;
   c.gyro_bias_rw = gyroscope_random_walk;
   c.acc_bias_rw = accelerometer_random_walk;
+  c.gyro_range = gyroscope_range;
+  c.acc_range = accelerometer_range;
   return c;
 }
 
@@ -75,6 +81,9 @@ ImuSample ImuModel::measure(TimeNs t, const Vec3& gyro_true, const Vec3& acc_tru
   const Vec3 ng = gauss(), na = gauss(), wg = gauss(), wa = gauss();
   s.gyro = gyro_true + bg_ + (o_.gyroscope_noise_density / sq) * ng;
   s.acc = acc_true + ba_ + (o_.accelerometer_noise_density / sq) * na;
+  // A saturated axis reads its full scale, whatever the rate (what an ADC at its limit gives).
+  if (o_.gyroscope_range > 0) s.gyro = s.gyro.cwiseMax(-o_.gyroscope_range).cwiseMin(o_.gyroscope_range);
+  if (o_.accelerometer_range > 0) s.acc = s.acc.cwiseMax(-o_.accelerometer_range).cwiseMin(o_.accelerometer_range);
   bg_ += (o_.gyroscope_random_walk * sq) * wg;
   ba_ += (o_.accelerometer_random_walk * sq) * wa;
   return s;

@@ -44,11 +44,14 @@ struct RadarCalibration {
 
 struct ImuCalibration {
   Pose T_B_S;
+  TimeNs time_offset_ns = 0;  // a sample stamped t happened at t + offset on the body clock
   double rate_hz = 200.0;
-  double gyro_noise = 0.0;    // rad/s/sqrt(Hz)
-  double acc_noise = 0.0;     // m/s^2/sqrt(Hz)
-  double gyro_bias_rw = 0.0;  // rad/s^2/sqrt(Hz)
-  double acc_bias_rw = 0.0;   // m/s^3/sqrt(Hz)
+  double gyro_noise = 0.0;    // rad/s/sqrt(Hz); 0: not stated
+  double acc_noise = 0.0;     // m/s^2/sqrt(Hz); 0: not stated
+  double gyro_bias_rw = 0.0;  // rad/s^2/sqrt(Hz); 0: not stated
+  double acc_bias_rw = 0.0;   // m/s^3/sqrt(Hz); 0: not stated
+  double gyro_range = 0.0;    // rad/s: an axis at or beyond it is saturated (clipped); 0: none stated
+  double acc_range = 0.0;     // m/s^2, the same for the accelerometer
 };
 
 // The contents of sequence.yaml.

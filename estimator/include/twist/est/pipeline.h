@@ -42,6 +42,10 @@ struct EstimatorOptions {
   bool use_radar = true;            // run the radar front-end on radar.csv when present
   bool use_events = true;           // run the event front-end on the events when present
   bool run_smoother = true;         // fuse into twist.csv (false: front-ends only)
+  bool use_imu = true;              // fuse the gyroscope of imu.csv into the smoother when present
+  double gyro_noise = 5e-3;         // rad/s/sqrt(Hz), a gyro's white noise where sequence.yaml
+                                    // states none (a vehicle's CAN IMU: nuScenes states none)
+  double gyro_range = 0.0;          // rad/s, full scale where sequence.yaml states none (0: none)
   bool radar_plain_lsq = false;     // baseline: plain least squares on every detection (no RANSAC)
   double min_doppler_sigma = 0.01;  // m/s; floor of a radar's Doppler noise, stated or found (a
                                     // noise-free simulation states 0, but gates and weights need a scale)
@@ -102,7 +106,11 @@ struct EstimatorSummary {
   std::size_t warm_starts_kept = 0;             // solves started from the warm start alone
   std::size_t still_estimates = 0;              // w = 0 written for a quiet view (EventStillOptions)
   std::size_t angular_priors = 0;               // radar only: prior w samples given to the smoother
-  std::size_t imu_samples = 0;                  // validated and counted, not fused (yet)
+  std::size_t imu_samples = 0;                  // validated and counted
+  std::size_t gyro_fused = 0;                   // of them, gyro samples the smoother took
+  std::size_t gyro_saturated = 0;               // gyro axes at full scale, left out
+  Vec3 gyro_bias = Vec3::Constant(nan());       // rad/s, the smoother's estimate at the end (NaN:
+  Vec3 gyro_bias_sigma = Vec3::Constant(nan()); //   not observed), and its 1-sigma
   struct FoundNoise {
     std::string radar;
     double doppler = 0;  // m/s, the tracked scale at the end
@@ -143,7 +151,10 @@ struct EstimatorSummary {
 // smoother updates (when due) after each batch and each scan. So outputs can lag the newest
 // events by up to a batch; finish() ends the streams and hands out everything.
 //
-// IMU: feed_imu validates and counts the samples; the estimator does not fuse IMU data yet.
+// IMU: with an IMU calibration, use_imu and a smoother, the gyro's samples are residuals on
+// w_B with the gyro bias as a slow state (smoother.h); an axis at the full scale (gyro_range)
+// is saturated and left out, so above it w_B follows the camera. Without a camera the gyro
+// replaces the radar-only prior on w_B. The accelerometer is validated and counted, not fused.
 //
 // Bad input (an event going back in time or outside the sensor, a scan for an unknown radar, a
 // NaN) throws twist::InputError naming the stream, the item and the problem.
@@ -154,15 +165,16 @@ class Pipeline {
   // events are an error); with use_radar false scans are ignored; with run_smoother false only
   // the front-ends run. Throws InputError for a bad camera calibration, bad event options or a
   // zero event_chunk, std::invalid_argument (the smoother's reason) for bad smoother options.
+  // imu: the IMU (nullopt: none, and feed_imu only validates).
   Pipeline(const std::optional<CameraCalibration>& camera, const std::vector<RadarCalibration>& radars,
-           const EstimatorOptions& options);
+           const EstimatorOptions& options, const std::optional<ImuCalibration>& imu = std::nullopt);
 
   // Events in time order, across calls too (camera clock).
   void feed_events(const Event* events, std::size_t n);
   void feed_events(const std::vector<Event>& events) { feed_events(events.data(), events.size()); }
   // One radar scan: scan.radar indexes the constructor's radars; per radar in time order.
   void feed_scan(const RadarScan& scan);
-  // IMU samples in time order: validated and counted only (see above).
+  // IMU samples in time order (IMU clock): validated, and their gyro fused (see above).
   void feed_imu(const ImuSample* samples, std::size_t n);
   void feed_imu(const std::vector<ImuSample>& samples) { feed_imu(samples.data(), samples.size()); }
   // Ends the streams: solves what the front-ends hold, flushes the smoother. Feeding after it
@@ -191,6 +203,7 @@ class Pipeline {
   bool runs_radar() const { return options_.use_radar && !radars_.empty(); }
   bool runs_events() const { return efe_.has_value(); }
   bool runs_smoother() const { return smoother_.has_value(); }
+  bool fuses_gyro() const { return imu_.has_value(); }
   // Radar only: which components of w_B the radars' lever arms determine (all true otherwise).
   const std::array<bool, 3>& w_observed() const { return w_observed_; }
   // Counts and time spent so far (wall_seconds and sequence_seconds are the caller's).
@@ -213,8 +226,11 @@ class Pipeline {
   // the smoother's window has not moved past them; they go in, in time order, with the front-end's
   // first estimates, or once they are older than that second.
   void add_radar(RadarVelocityMeasurement m);
-  void release_radar(TimeNs up_to);  // up_to on the body clock
+  void add_gyro(const ImuSample& s);  // the gyro samples wait the same way
+  bool holding() const;
+  void release_radar(TimeNs up_to);  // up_to on the body clock; the radar's and the gyro's
   TimeNs body_time(const RadarVelocityMeasurement& m) const;
+  TimeNs hold_span() const;
 
 
   EstimatorOptions options_;
@@ -243,6 +259,9 @@ class Pipeline {
   Vec3 prior_w_ = Vec3::Zero();  // radar only: the prior's w (NaN: a component it leaves out)
   std::optional<MountYawCalibrator> mount_yaw_;  // calibrate_mount_yaw
   std::optional<TimeNs> last_imu_t_;
+  std::optional<ImuCalibration> imu_;  // the IMU whose gyro is fused (use_imu, a smoother)
+  double gyro_sigma_ = 0.0;            // rad/s per sample and axis
+  std::deque<GyroMeasurement> held_gyro_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
   std::deque<RadarVelocityMeasurement> held_radar_;
   bool camera_started_ = false;  // the event front-end has written an estimate
@@ -257,9 +276,12 @@ struct SequenceStreams {
   std::function<bool(std::vector<Event>& out, std::size_t max)> events;
   // The next radar scan (each radar's in time order, as radar.csv); false at the end.
   std::function<bool(RadarScan& out)> scans;
+  // The next IMU sample (IMU clock, time order, as imu.csv); false at the end.
+  std::function<bool(ImuSample& out)> imu;
   std::string name = "sequence";      // the sequence in messages (its folder)
   std::string events_name = "events";  // the event stream in messages (its file)
   std::string radar_name = "radar";    // the radar stream in messages (its file)
+  std::string imu_name = "imu";        // the IMU stream in messages (its file)
 };
 
 // run_estimator without the files: merges the streams in body-clock order into a Pipeline (the

@@ -26,6 +26,8 @@ struct ImuOptions {
   double accelerometer_noise_density = 0.0; // m/s^2/sqrt(Hz)
   double accelerometer_random_walk = 0.0;   // m/s^3/sqrt(Hz)
   double accelerometer_turn_on_bias = 0.0;  // m/s^2, sigma of the initial bias
+  double gyroscope_range = 0.0;             // rad/s full scale: each axis clips at +-it; 0: none
+  double accelerometer_range = 0.0;         // m/s^2 full scale, the same; 0: none
   std::uint64_t seed = 1;                   // noise seed (deterministic per seed)
 
   // No noise at all.
@@ -33,7 +35,8 @@ struct ImuOptions {
   // An ADIS16448-class MEMS IMU with the numbers of the RotorS simulator's IMU plugin
   // (ethz-asl/rotors_simulator, gazebo_imu_plugin.h defaults): gyro 3.394e-4 rad/s/sqrt(Hz),
   // 3.8785e-5 rad/s^2/sqrt(Hz), turn-on 8.7e-3 rad/s; accel 4.0e-3 m/s^2/sqrt(Hz),
-  // 6.0e-3 m/s^3/sqrt(Hz), turn-on 0.196 m/s^2.
+  // 6.0e-3 m/s^3/sqrt(Hz), turn-on 0.196 m/s^2; and the full scales of a common drone MEMS
+  // IMU, +-2000 deg/s (34.9 rad/s, the clip a 40 rad/s stress run meets) and +-16 g.
   static ImuOptions realistic();
   static const io::Fields<ImuOptions>& fields();  // YAML keys, units, comments, checks
   // Keys as above; "preset: none|realistic" first, then any field overrides it.
