@@ -17,8 +17,15 @@ printf 'preset: vehicle\npipeline: {progress: false}\n' > "$work/vehicle.yaml"
 "$bin/twist-estimate" --seq "$work/seq" --out "$work/est" --config "$work/vehicle.yaml" > "$work/estimate.log" 2> "$work/estimate.err" \
   || fail "twist-estimate exit $?: $(cat "$work/estimate.err")"
 grep -q "Doppler noise unstated, found" "$work/estimate.log" || fail "the summary should say what noise it found"
-grep -q "warning: radar only: the radars' lever arms do not determine wx, wy" "$work/estimate.err" \
-  || fail "expected the radar-only warning: $(cat "$work/estimate.err")"
+grep -q "gyro samples fused" "$work/estimate.log" || fail "the summary should say the IMU's gyro was fused"
+grep -q "warning: imu: nothing but the gyro measures wx, wy" "$work/estimate.err" \
+  || fail "expected the gyro-only warning on roll and pitch rates: $(cat "$work/estimate.err")"
+# Without the IMU: radar only, and the lever arms cannot give roll and pitch rates.
+printf 'preset: vehicle\npipeline: {progress: false, use_imu: false}\n' > "$work/vehicle_noimu.yaml"
+"$bin/twist-estimate" --seq "$work/seq" --out "$work/est_noimu" --config "$work/vehicle_noimu.yaml" > "$work/estimate_noimu.log" \
+  2> "$work/estimate_noimu.err" || fail "twist-estimate (no IMU) exit $?: $(cat "$work/estimate_noimu.err")"
+grep -q "warning: radar only: the radars' lever arms do not determine wx, wy" "$work/estimate_noimu.err" \
+  || fail "expected the radar-only warning: $(cat "$work/estimate_noimu.err")"
 for f in front_linear.csv twist.csv trajectory_tum.txt; do [ -s "$work/est/$f" ] || fail "no $f"; done
 "$bin/twist-eval" --seq "$work/seq" --est "$work/est" > "$work/eval.log" || fail "twist-eval exit $?"
 

@@ -35,8 +35,10 @@ struct RadarRun {
   EstimatorSummary summary;
 };
 
-// The radars named (all when empty), radar only, in time order through the Pipeline.
-RadarRun run(const io::NuscenesRecording& rec, const std::vector<std::string>& names, const EstimatorOptions& opt) {
+// The radars named (all when empty), radar only (with the vehicle's IMU when `imu`), in time
+// order through the Pipeline.
+RadarRun run(const io::NuscenesRecording& rec, const std::vector<std::string>& names, const EstimatorOptions& opt,
+             bool imu = false) {
   std::vector<RadarCalibration> radars;
   std::vector<int> index(rec.info.radars.size(), -1);
   for (std::size_t k = 0; k < rec.info.radars.size(); ++k) {
@@ -44,13 +46,15 @@ RadarRun run(const io::NuscenesRecording& rec, const std::vector<std::string>& n
     index[k] = static_cast<int>(radars.size());
     radars.push_back(rec.info.radars[k]);
   }
-  Pipeline p(std::nullopt, radars, opt);
+  Pipeline p(std::nullopt, radars, opt, imu ? rec.info.imu : std::nullopt);
   RadarRun out;
   auto take = [&] {
     for (auto& e : p.take_twist()) out.twist.push_back(e);
     for (auto& e : p.take_linear()) out.linear.push_back(e);
   };
+  std::size_t next_imu = 0;
   for (RadarScan s : rec.scans) {
+    for (; imu && next_imu < rec.imu.size() && rec.imu[next_imu].t <= s.t; ++next_imu) p.feed_imu(&rec.imu[next_imu], 1);
     if (index[static_cast<std::size_t>(s.radar)] < 0) continue;
     s.radar = index[static_cast<std::size_t>(s.radar)];
     p.feed_scan(s);
@@ -143,6 +147,41 @@ TEST(PipelineNuscenes, FiveRadarsGiveVelocityAndYawRate) {
     }
     std::printf("[ metric ]   %s: rms velocity disagreement with the joint twist %.2f%% of speed per axis, robust %.2f%% (%d scans)\n", rc.name.c_str(), 100 * std::sqrt(s2 / m), 100 * median(rel), m);
   }
+}
+
+// Issue 20's target on real data: the vehicle's IMU and the 5 radars give a yaw-rate median
+// error <= 0.01 rad/s and a v_B no worse than the radars alone. nuScenes states no gyro noise:
+// the pipeline's gyro_noise (5e-3 rad/s/sqrt(Hz)) stands in.
+TEST(PipelineNuscenes, ImuAndFiveRadarsGiveTheYawRateWithinOneHundredth) {
+  const auto rec = load_or_skip();
+  if (rec.scans.empty()) GTEST_SKIP() << kSkip;
+  ASSERT_TRUE(rec.info.imu.has_value());
+  ASSERT_GT(rec.imu.size(), 1000u);
+  EstimatorOptions opt = EstimatorOptions::vehicle();
+  opt.progress = false;
+  auto errors = [&](const RadarRun& r, std::vector<double>* ev, std::vector<double>* ew) {
+    for (const auto& e : r.twist) {
+      Vec3 v, w;
+      if (!gt_at(rec.gt, e.t, v, w)) continue;
+      ev->push_back((e.v.head<2>() - v.head<2>()).norm());
+      ew->push_back(std::abs(e.w.z() - w.z()));
+    }
+  };
+  const RadarRun radar = run(rec, {}, opt);
+  const RadarRun fused = run(rec, {}, opt, true);
+  std::vector<double> ev0, ew0, ev, ew;
+  errors(radar, &ev0, &ew0);
+  errors(fused, &ev, &ew);
+  ASSERT_GT(ev.size(), 3000u);
+  EXPECT_EQ(fused.summary.gyro_fused, rec.imu.size());
+  std::printf("[ metric ] scene-0061, IMU + 5 radars: v_B (x, y) median error %.3f m/s (radars alone %.3f), yaw rate "
+              "median error %.4f rad/s (radars alone %.4f); gyro bias z %.4f +- %.4f rad/s\n",
+              median(ev), median(ev0), median(ew), median(ew0), fused.summary.gyro_bias.z(),
+              fused.summary.gyro_bias_sigma.z());
+  EXPECT_LE(median(ew), 0.01);
+  EXPECT_LE(median(ev), median(ev0));
+  // The radars' lever arms observe the bias about z; roll and pitch rates only through the gyro.
+  EXPECT_TRUE(std::isfinite(fused.summary.gyro_bias.z()));
 }
 
 // The issue's alternative to the smoother: a joint multi-radar front-end (radar_multi) on the

@@ -90,7 +90,8 @@ std::string cell(double v) {
 }
 
 const char* kMethods[] = {"radar LS", "radar robust", "TE front (paper)", "TE front (general)", "TE back (loose)",
-                          "TE back (tight)"};
+                          "TE back (tight)", "IMU + radar + events"};
+constexpr int kNumMethods = 7;
 
 // The synthetic twins of the paper's sequences (accuracy and speed share them under OUT/seqs).
 struct Twin {
@@ -145,11 +146,12 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
     const fs::path seq = out / "seqs" / q.name;
     ensure_sequence(g, seq, quiet);
     const auto gt = io::read_groundtruth_csv(seq / "groundtruth.csv");
-    std::vector<MethodResult> r(6);
+    std::vector<MethodResult> r(kNumMethods);
     est::EstimatorOptions base;
     base.progress = false;
+    base.use_imu = false;  // the paper's methods: radar and events (the IMU has its own column)
     const fs::path est = out / "est" / q.name;
-    // Default run: radar robust, TE front (general), TE back (loose).
+    // Default run without the IMU: radar robust, TE front (general), TE back (loose).
     const auto rep = run(seq, est / "default", base, gt);
     if (rep.front && rep.front->lin) r[1].lin = rep.front->lin->ave;
     if (rep.front && rep.front->ang) r[3].ang = rep.front->ang->ave;
@@ -178,9 +180,15 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
       if (rt.back && rt.back->lin) r[5].lin = rt.back->lin->ave;
       if (rt.back && rt.back->ang) r[5].ang = rt.back->ang->ave;
     }
+    // The same with the simulated IMU's gyro in the smoother.
+    est::EstimatorOptions imu = base;
+    imu.use_imu = true;
+    const auto ri = run(seq, est / "imu", imu, gt);
+    if (ri.back && ri.back->lin) r[6].lin = ri.back->lin->ave;
+    if (ri.back && ri.back->ang) r[6].ang = ri.back->ang->ave;
     table[q.name] = r;
     json << (i ? ", " : "") << "\"" << q.name << "\": {";
-    for (int m = 0; m < 6; ++m) {
+    for (int m = 0; m < kNumMethods; ++m) {
       json << (m ? ", " : "") << "\"" << kMethods[m] << "\": {\"lin_ave\": " << (std::isfinite(r[m].lin) ? cell(r[m].lin) : "null")
            << ", \"ang_ave\": " << (std::isfinite(r[m].ang) ? cell(r[m].ang) : "null") << "}";
     }
@@ -197,7 +205,7 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
   auto write = [&](const char* title, bool lin) {
     md << "## " << title << "\n\n| sequence |";
     std::vector<int> cols;
-    for (int m = 0; m < 6; ++m) {
+    for (int m = 0; m < kNumMethods; ++m) {
       const bool has = lin ? (m != 2 && m != 3) : (m >= 2);
       if (!has) continue;
       cols.push_back(m);
@@ -206,8 +214,8 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
     md << "\n|---|";
     for (std::size_t c = 0; c < cols.size(); ++c) md << "---|";
     md << "\n";
-    std::vector<double> sum(6, 0.0);
-    std::vector<int> n(6, 0);
+    std::vector<double> sum(kNumMethods, 0.0);
+    std::vector<int> n(kNumMethods, 0);
     for (const auto& q : seqs) {
       md << "| " << q.name << " |";
       for (int m : cols) {
@@ -223,7 +231,9 @@ int accuracy(const fs::path& out, double duration, bool tight_coupling, bool qui
   };
   write("Linear velocity AVE (m/s)", true);
   write("Angular velocity AVE (rad/s)", false);
-  md << "Plots (estimate against ground truth per axis, error over time, NEES): `plots/<sequence>/`.\n";
+  md << "TE columns: radar and events only (`pipeline: {use_imu: false}`); the last column adds the simulated "
+        "IMU's gyroscope (ADIS16448-class noise, bias and walk) to the loose back-end.\n\n"
+     << "Plots (estimate against ground truth per axis, error over time, NEES): `plots/<sequence>/` (without the IMU).\n";
   io::write_file_atomic(out / "accuracy.md", md.str());
   std::cout << md.str();
   return 0;
@@ -240,14 +250,15 @@ struct StressOptions {
 
 // The angular errors of one sequence: three methods, the still phases of the smoother.
 struct StressCell {
-  double ave[3] = {nan(), nan(), nan()};  // TE front (general), TE front (paper), TE back
+  double ave[4] = {nan(), nan(), nan(), nan()};  // TE front (general), TE front (paper), TE back, + IMU
   double mean_w = nan();                  // mean |w_gt|
   std::optional<eval::StillStats> still;  // of TE back
   double back_coverage = nan();
 };
 
 int stress(const fs::path& out, const StressOptions& so, bool quiet) {
-  const char* methods[] = {"TE front (general)", "TE front (paper)", "TE back (loose)"};
+  const char* methods[] = {"TE front (general)", "TE front (paper)", "TE back (loose)", "TE back + IMU"};
+  constexpr int kStressMethods = 4;
   std::map<std::string, StressCell> cells;  // key scene/profile/rate
   auto key = [](const std::string& sc, const std::string& p, double w) { return sc + "/" + stress_name(p, w); };
   for (const auto& scene : so.scenes) {
@@ -264,7 +275,12 @@ int stress(const fs::path& out, const StressOptions& so, bool quiet) {
         c.mean_w = gen::motion_stats(gt).ang_mean;
         est::EstimatorOptions base;
         base.progress = false;
+        base.use_imu = false;  // radar and events; the gyro has its own row (it clips at 35 rad/s)
         const auto r = run(seq, out / "est" / name / "default", base, gt);
+        est::EstimatorOptions imu = base;
+        imu.use_imu = true;
+        const auto ri = run(seq, out / "est" / name / "imu", imu, gt);
+        c.ave[3] = ri.back && ri.back->ang ? ri.back->ang->ave : nan();
         est::EstimatorOptions paper = base;
         paper.events.route = est::EventFrontEndOptions::Route::kEpipolar;
         paper.events.patch_size_px = 10;  // one full flow per patch: the paper's small patches
@@ -302,7 +318,7 @@ int stress(const fs::path& out, const StressOptions& so, bool quiet) {
     for (std::size_t i = 0; i <= so.rates.size(); ++i) md << "---|";
     md << "\n";
     for (const auto& p : so.profiles) {
-      for (int m = 0; m < 3; ++m) {
+      for (int m = 0; m < kStressMethods; ++m) {
         md << "| " << p << " | " << methods[m] << " |";
         std::ostringstream last;
         last << "> " << so.rates.back();
@@ -355,18 +371,18 @@ int stress(const fs::path& out, const StressOptions& so, bool quiet) {
 
   // The worst case per rate over every scene and profile: the number to move.
   md << "\n## Worst case per rate (over every scene and profile)\n\n"
-     << "| rate (rad/s) | TE front (general) | TE back (loose) | TE back still: lowest finite share | TE back still: highest AVE | "
-        "TE back: lowest coverage |\n|---|---|---|---|---|---|\n";
+     << "| rate (rad/s) | TE front (general) | TE back (loose) | TE back + IMU | TE back still: lowest finite share | "
+        "TE back still: highest AVE | TE back: lowest coverage |\n|---|---|---|---|---|---|---|\n";
   for (double w : so.rates) {
-    double worst[3] = {-1, -1, -1};
-    std::string where[3];
+    double worst[4] = {-1, -1, -1, -1};
+    std::string where[4];
     double min_finite = 2, max_still = -1, min_cov = 2;
     std::string wf, ws, wc;
     for (const auto& scene : so.scenes) {
       for (const auto& p : so.profiles) {
         const StressCell& c = cells[key(scene, p, w)];
         const std::string at = scene + " " + p;
-        for (int m : {0, 2}) {
+        for (int m : {0, 2, 3}) {
           double rel = c.ave[m] / c.mean_w;
           if (!std::isfinite(rel)) rel = std::numeric_limits<double>::infinity();  // nothing estimated: worst
           if (rel > worst[m]) worst[m] = rel, where[m] = at;
@@ -378,6 +394,7 @@ int stress(const fs::path& out, const StressOptions& so, bool quiet) {
     }
     auto pct = [](double r) { return std::isfinite(r) ? cell(100 * r) + "%" : std::string("n/a"); };
     md << "| " << w << " | " << pct(worst[0]) << " (" << where[0] << ") | " << pct(worst[2]) << " (" << where[2] << ") | "
+       << pct(worst[3]) << " (" << where[3] << ") | "
        << (wf.empty() ? "n/a" : pct(min_finite) + " (" + wf + ")") << " | "
        << (ws.empty() ? "n/a" : cell(max_still) + " rad/s (" + ws + ")") << " | "
        << (wc.empty() ? "n/a" : pct(min_cov) + " (" + wc + ")") << " |\n";

@@ -76,6 +76,7 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .value("run_smoother", &S::run_smoother, "", "fuse into twist.csv (false: front-ends only)")
       .value("use_imu", &S::use_imu, "", "fuse the gyroscope of imu.csv when present")
       .value("gyro_noise", &S::gyro_noise, "rad/s/sqrt(Hz)", "gyro white noise where sequence.yaml states none", io::gt(0))
+      .value("min_gyro_sigma", &S::min_gyro_sigma, "rad/s", "floor of a gyro noise found from the samples", io::gt(0))
       .value("gyro_range", &S::gyro_range, "rad/s", "gyro full scale where sequence.yaml states none (0: none)", io::ge(0))
       .value("radar_plain_lsq", &S::radar_plain_lsq, "", "baseline: plain least squares on every detection")
       .value("min_doppler_sigma", &S::min_doppler_sigma, "m/s", "floor of a radar's Doppler noise, stated or found", io::ge(0))
@@ -132,6 +133,9 @@ void EstimatorSummary::print(std::ostream& os) const {
   if (imu_samples) {
     os << "  imu: " << imu_samples << " samples, " << gyro_fused << " gyro samples fused";
     if (gyro_saturated) os << " (" << gyro_saturated << " axes at full scale left out)";
+    if (gyro_noise_found.allFinite())
+      os << "; gyro noise unstated, found " << std::setprecision(3) << gyro_noise_found.x() << " / "
+         << gyro_noise_found.y() << " / " << gyro_noise_found.z() << " rad/s per sample (x / y / z)";
     if (gyro_bias_sigma.allFinite()) {
       os << "; gyro bias";
       for (int i = 0; i < 3; ++i)
@@ -281,7 +285,17 @@ EstimatorSummary run_estimator(const SequenceInfo& info, const SequenceStreams& 
                            " smoother update(s): the data span less than one knot spacing (" +
                            io::number_text(static_cast<std::int64_t>(opt.smoother.knot_spacing_ns)) +
                            " ns) or gave no usable measurement");
-  if (pipe.runs_smoother() && !pipe.runs_events() && pipe.runs_radar()) {
+  if (pipe.fuses_gyro() && sum.gyro_fused > 0) {
+    std::string unobserved;
+    for (int i = 0; i < 3; ++i)
+      if (!std::isfinite(sum.gyro_bias[i])) unobserved += std::string(unobserved.empty() ? "" : ", ") + "w" + "xyz"[i];
+    if (!unobserved.empty())
+      sum.warnings.push_back("imu: nothing but the gyro measures " + unobserved +
+                             " (the data do not observe its bias about them): they rest on the gyro bias prior, sigma " +
+                             io::number_text(opt.smoother.gyro_bias_prior_sigma) +
+                             " rad/s (smoother.gyro_bias_prior_sigma), and their covariance says so");
+  }
+  if (pipe.runs_smoother() && !pipe.runs_events() && pipe.runs_radar() && !pipe.fuses_gyro()) {
     std::string unobserved;
     for (int i = 0; i < 3; ++i)
       if (!pipe.w_observed()[static_cast<std::size_t>(i)]) unobserved += std::string(unobserved.empty() ? "" : ", ") + "w" + "xyz"[i];

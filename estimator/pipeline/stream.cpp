@@ -90,6 +90,7 @@ Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::ve
     if (!(imu_->gyro_range > 0)) imu_->gyro_range = options_.gyro_range;
     const double density = imu->gyro_noise > 0 ? imu->gyro_noise : options_.gyro_noise;
     gyro_sigma_ = density * std::sqrt(imu->rate_hz);
+    if (!(imu->gyro_noise > 0)) gyro_noise_.emplace();
   }
   if (options_.run_smoother) {
     smoother_.emplace(options_.smoother);
@@ -203,13 +204,20 @@ void Pipeline::add_gyro(const ImuSample& s) {
   GyroMeasurement m;
   m.t = s.t;
   m.w_S = s.gyro;
-  m.cov = Mat3::Identity() * gyro_sigma_ * gyro_sigma_;
   m.R_BS = imu_->T_B_S.R();
   const double range = imu_->gyro_range;
   for (int i = 0; i < 3; ++i) {
     if (range > 0 && std::abs(m.w_S[i]) >= range * (1.0 - 1e-9)) {
       m.w_S[i] = nan();
       ++sum_.gyro_saturated;
+    }
+  }
+  m.cov = Mat3::Identity() * gyro_sigma_ * gyro_sigma_;
+  if (gyro_noise_) {
+    gyro_noise_->add(m.w_S);
+    for (int i = 0; i < 3; ++i) {
+      const double found = gyro_noise_->sigma(i);
+      if (std::isfinite(found)) m.cov(i, i) = std::pow(std::max(found, options_.min_gyro_sigma), 2);
     }
   }
   if (!m.w_S.array().isFinite().any()) return;  // every axis clipped: nothing measured
@@ -474,6 +482,8 @@ EstimatorSummary Pipeline::summary() const {
       s.gyro_bias = smoother_->gyro_bias();
       s.gyro_bias_sigma = smoother_->gyro_bias_sigma();
     }
+    if (gyro_noise_)
+      for (int i = 0; i < 3; ++i) s.gyro_noise_found[i] = gyro_noise_->sigma(i);
     const SmootherOptions& so = options_.smoother;
     if (so.estimate_time_offsets && camera_)
       s.time_offsets.push_back({"camera", smoother_->camera_time_offset_ns(), smoother_->camera_time_offset_sigma_ns()});

@@ -3,6 +3,7 @@
 // metrics. Arrays cross as numpy columns; the package assembles the structured arrays. Long
 // runs release the GIL. twist::InputError becomes twist.InputError (a ValueError) with the
 // same message.
+#include <array>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -201,6 +202,22 @@ std::vector<RadarScan> scans_of(const pyb::dict& cols, const std::vector<RadarCa
   return scans;
 }
 
+// IMU rows (imu.csv's columns); their order and values the pipeline checks as it takes them.
+std::vector<ImuSample> imu_of(const pyb::dict& cols, const std::string& what) {
+  const auto t = column<std::int64_t>(cols["t_ns"], what + "['t_ns']");
+  const auto n = static_cast<pyb::ssize_t>(t.size());
+  std::array<std::vector<double>, 6> c;
+  const char* names[] = {"wx", "wy", "wz", "ax", "ay", "az"};
+  for (int i = 0; i < 6; ++i) c[i] = column<double>(cols[names[i]], what + "['" + names[i] + "']", n);
+  std::vector<ImuSample> out(t.size());
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    out[i].t = t[i];
+    out[i].gyro = Vec3(c[0][i], c[1][i], c[2][i]);
+    out[i].acc = Vec3(c[3][i], c[4][i], c[5][i]);
+  }
+  return out;
+}
+
 // The pipeline's outputs, collected as run_estimator hands them over.
 struct Outputs {
   std::vector<VectorEstimate> linear, angular;
@@ -232,6 +249,10 @@ pyb::dict summary_dict(const est::EstimatorSummary& s) {
   d["still_estimates"] = s.still_estimates;
   d["angular_priors"] = s.angular_priors;
   d["imu_samples"] = s.imu_samples;
+  d["gyro_fused"] = s.gyro_fused;
+  d["gyro_saturated"] = s.gyro_saturated;
+  d["gyro_bias"] = pyb::make_tuple(s.gyro_bias.x(), s.gyro_bias.y(), s.gyro_bias.z());
+  d["gyro_bias_sigma"] = pyb::make_tuple(s.gyro_bias_sigma.x(), s.gyro_bias_sigma.y(), s.gyro_bias_sigma.z());
   pyb::list noise, offsets, yaws;
   for (const auto& n : s.doppler_noise) noise.append(pyb::dict(pyb::arg("radar") = n.radar, pyb::arg("doppler") = n.doppler, pyb::arg("scans") = n.scans));
   for (const auto& o : s.time_offsets)
@@ -309,7 +330,7 @@ pyb::dict estimate_folder(const std::string& dir, const pyb::handle& config) {
 // The same on a sequence in memory: its calibration dict and its event and radar columns
 // (None: the sequence has no such stream).
 pyb::dict estimate_arrays(const pyb::handle& info_dict, const pyb::handle& events, const pyb::handle& radar,
-                          const pyb::handle& config, const std::string& name) {
+                          const pyb::handle& imu_cols, const pyb::handle& config, const std::string& name) {
   const est::EstimatorOptions opt = estimator_options(config);
   const SequenceInfo info = info_of(info_dict, name + ".info");
   std::vector<Event> ev;
@@ -324,13 +345,16 @@ pyb::dict estimate_arrays(const pyb::handle& info_dict, const pyb::handle& event
     if (info.radars.empty()) throw InputError(name + ".info", "", "radar data but the info defines no radars");
     scans = scans_of(pyb::reinterpret_borrow<pyb::dict>(radar), info.radars, name + ".radar");
   }
+  std::vector<ImuSample> imu;
+  const bool use_imu = opt.use_imu && !imu_cols.is_none();
+  if (use_imu) imu = imu_of(pyb::reinterpret_borrow<pyb::dict>(imu_cols), name + ".imu");
   Outputs out;
   est::EstimatorSummary sum;
   {
     pyb::gil_scoped_release release;
     est::SequenceStreams in;
     in.name = name;
-    std::size_t ev_pos = 0, scan_pos = 0;
+    std::size_t ev_pos = 0, scan_pos = 0, imu_pos = 0;
     if (use_events) {
       in.events_name = name + ".events";
       in.events = [&](std::vector<Event>& o, std::size_t max) {
@@ -345,6 +369,14 @@ pyb::dict estimate_arrays(const pyb::handle& info_dict, const pyb::handle& event
       in.scans = [&](RadarScan& s) {
         if (scan_pos == scans.size()) return false;
         s = scans[scan_pos++];
+        return true;
+      };
+    }
+    if (use_imu) {
+      in.imu_name = name + ".imu";
+      in.imu = [&](ImuSample& s) {
+        if (imu_pos == imu.size()) return false;
+        s = imu[imu_pos++];
         return true;
       };
     }
@@ -455,8 +487,8 @@ PYBIND11_MODULE(_twist, m) {
   m.def("estimate_folder", &py::estimate_folder, pyb::arg("path"), pyb::arg("config") = pyb::none(),
         "Runs twist-estimate's pipeline on a sequence folder, streaming its files; returns the outputs as columns.");
   m.def("estimate_arrays", &py::estimate_arrays, pyb::arg("info"), pyb::arg("events"), pyb::arg("radar"),
-        pyb::arg("config") = pyb::none(), pyb::arg("name") = "Sequence",
-        "Runs the pipeline on a sequence in memory: the info dict and the event and radar columns (None: absent).");
+        pyb::arg("imu") = pyb::none(), pyb::arg("config") = pyb::none(), pyb::arg("name") = "Sequence",
+        "Runs the pipeline on a sequence in memory: the info dict and the event, radar and IMU columns (None: absent).");
   m.def("radar_ego", &py::radar_ego, pyb::arg("points"), pyb::arg("doppler"), pyb::arg("snr_db") = pyb::none(),
         pyb::arg("dims") = 3, pyb::arg("noise") = pyb::none(), pyb::arg("config") = pyb::none(), pyb::arg("seed") = 1,
         pyb::arg("plain_lsq") = false, "The radar front-end on one scan (see twist.radar_ego).");

@@ -4,10 +4,11 @@ import os
 
 from . import _twist
 from ._twist import InputError
-from ._sequence import RADAR_FIELDS, Sequence, columns_of
+from ._sequence import IMU_FIELDS, RADAR_FIELDS, Sequence, columns_of
 
 _EVENT_NAMES = ("t", "x", "y", "p")
 _RADAR_NAMES = tuple(f[0] for f in RADAR_FIELDS)
+_IMU_NAMES = tuple(f[0] for f in IMU_FIELDS)
 
 
 def estimate(path_or_sequence, config=None):
@@ -36,8 +37,8 @@ def estimate(path_or_sequence, config=None):
     if isinstance(path_or_sequence, Sequence):
         s = path_or_sequence
         return _twist.estimate_arrays(s.info, columns_of(s.events, _EVENT_NAMES, "Sequence.events"),
-                                      columns_of(s.radar, _RADAR_NAMES, "Sequence.radar"), config,
-                                      "Sequence(%s)" % s.path)
+                                      columns_of(s.radar, _RADAR_NAMES, "Sequence.radar"),
+                                      columns_of(s.imu, _IMU_NAMES, "Sequence.imu"), config, "Sequence(%s)" % s.path)
     return _twist.estimate_folder(os.fspath(path_or_sequence), config)
 
 

@@ -23,6 +23,7 @@
 
 #include "twist/calibration.h"
 #include "twist/est/event_frontend.h"
+#include "twist/est/gyro_noise.h"
 #include "twist/est/mount_yaw.h"
 #include "twist/est/radar_ego.h"
 #include "twist/est/smoother.h"
@@ -44,7 +45,9 @@ struct EstimatorOptions {
   bool run_smoother = true;         // fuse into twist.csv (false: front-ends only)
   bool use_imu = true;              // fuse the gyroscope of imu.csv into the smoother when present
   double gyro_noise = 5e-3;         // rad/s/sqrt(Hz), a gyro's white noise where sequence.yaml
-                                    // states none (a vehicle's CAN IMU: nuScenes states none)
+                                    // states none, until its own samples show it (GyroNoiseTracker)
+  double min_gyro_sigma = 1e-4;     // rad/s per sample: floor of a gyro noise found (quantised
+                                    // samples can show none)
   double gyro_range = 0.0;          // rad/s, full scale where sequence.yaml states none (0: none)
   bool radar_plain_lsq = false;     // baseline: plain least squares on every detection (no RANSAC)
   double min_doppler_sigma = 0.01;  // m/s; floor of a radar's Doppler noise, stated or found (a
@@ -111,6 +114,7 @@ struct EstimatorSummary {
   std::size_t gyro_saturated = 0;               // gyro axes at full scale, left out
   Vec3 gyro_bias = Vec3::Constant(nan());       // rad/s, the smoother's estimate at the end (NaN:
   Vec3 gyro_bias_sigma = Vec3::Constant(nan()); //   not observed), and its 1-sigma
+  Vec3 gyro_noise_found = Vec3::Constant(nan()); // rad/s per sample, where sequence.yaml states none
   struct FoundNoise {
     std::string radar;
     double doppler = 0;  // m/s, the tracked scale at the end
@@ -260,7 +264,8 @@ class Pipeline {
   std::optional<MountYawCalibrator> mount_yaw_;  // calibrate_mount_yaw
   std::optional<TimeNs> last_imu_t_;
   std::optional<ImuCalibration> imu_;  // the IMU whose gyro is fused (use_imu, a smoother)
-  double gyro_sigma_ = 0.0;            // rad/s per sample and axis
+  double gyro_sigma_ = 0.0;            // rad/s per sample and axis (stated, or until found)
+  std::optional<GyroNoiseTracker> gyro_noise_;  // the noise is unstated: found from the samples
   std::deque<GyroMeasurement> held_gyro_;
   std::vector<VectorEstimate> front_lin_, front_ang_;
   std::deque<RadarVelocityMeasurement> held_radar_;
