@@ -34,27 +34,47 @@ struct Result {
   double still_finite, still_ave;  // the smoother where |w_gt| < 0.05 rad/s
 };
 
-Result run(const std::string& name, const std::string& scene, const std::string& profile, const std::string& noise,
-           double duration, const std::string& gen_args = "") {
+// Simulates a sequence into a fresh test folder; returns the folder (the sequence in seq/).
+fs::path generate(const std::string& name, const std::string& scene, const std::string& profile,
+                  const std::string& noise, double duration, const std::string& gen_args = "", int seed = 1) {
   const fs::path dir = twist::test::temp_dir("e2e_" + name);
   std::ostringstream gen;
   gen << "twist-gen -q --scene " << scene << " --profile " << profile << " --duration " << duration
-      << " --seed 1 --noise " << noise << " " << gen_args << " --out " << (dir / "seq").string();
+      << " --seed " << seed << " --noise " << noise << " " << gen_args << " --out " << (dir / "seq").string();
   EXPECT_EQ(run_tool(gen.str(), dir / "gen.log"), 0) << slurp(dir / "gen.log");
-  EXPECT_EQ(run_tool("twist-estimate -q --seq " + (dir / "seq").string() + " --out " + (dir / "est").string(), dir / "est.log"), 0)
-      << slurp(dir / "est.log");
-  EXPECT_EQ(run_tool("twist-eval --seq " + (dir / "seq").string() + " --est " + (dir / "est").string() + " --json " +
-                     (dir / "eval.json").string(), dir / "eval.log"), 0)
-      << slurp(dir / "eval.log");
-  const std::string j = slurp(dir / "eval.json");
-  std::cout << name << ": " << slurp(dir / "eval.log");
+  return dir;
+}
+
+// twist-estimate with the options `config` (YAML; empty: the defaults) into dir/tag, then
+// twist-eval.
+Result estimate(const fs::path& dir, const std::string& tag, const std::string& config) {
+  std::string args = "--seq " + (dir / "seq").string() + " --out " + (dir / tag).string();
+  if (!config.empty()) {
+    std::ofstream(dir / (tag + ".yaml")) << config << "\n";
+    args += " --config " + (dir / (tag + ".yaml")).string();
+  }
+  EXPECT_EQ(run_tool("twist-estimate -q " + args, dir / (tag + ".log")), 0) << slurp(dir / (tag + ".log"));
+  const fs::path json = dir / (tag + "_eval.json");
+  EXPECT_EQ(run_tool("twist-eval --seq " + (dir / "seq").string() + " --est " + (dir / tag).string() + " --json " +
+                     json.string(), dir / (tag + "_eval.log")), 0)
+      << slurp(dir / (tag + "_eval.log"));
+  const std::string j = slurp(json);
+  std::cout << dir.filename().string() << " " << tag << ": " << slurp(dir / (tag + "_eval.log"));
   double mean_w = 0;
   const auto gt = twist::io::read_groundtruth_csv(dir / "seq" / "groundtruth.csv");
   for (const auto& g : gt) mean_w += g.w_B.norm() / gt.size();
-  std::cout << name << ": mean |w_gt| " << mean_w << " rad/s\n";
+  std::cout << dir.filename().string() << ": mean |w_gt| " << mean_w << " rad/s\n";
   return {json_value(j, "front", "lin_ave"), json_value(j, "front", "ang_ave"), json_value(j, "back", "lin_ave"),
           json_value(j, "back", "ang_ave"), json_value(j, "back", "coverage"), mean_w,
           json_value(j, "back", "still_finite"), json_value(j, "back", "still_ang_ave")};
+}
+
+// Radar and events only: these tests are about them (the simulated IMU has its own below).
+constexpr const char* kNoImu = "pipeline: {use_imu: false}";
+
+Result run(const std::string& name, const std::string& scene, const std::string& profile, const std::string& noise,
+           double duration, const std::string& gen_args = "") {
+  return estimate(generate(name, scene, profile, noise, duration, gen_args), "est", kNoImu);
 }
 
 }  // namespace
@@ -118,4 +138,17 @@ TEST(EndToEnd, UrbanSpinAtTenRadPerSecondWithStillPhases) {
 
 TEST(EndToEnd, RoadRandomAtTenRadPerSecondWithStillPhases) {
   expect_open_world_targets(run("road_random10", "road", "random", "realistic", 2.0, "--peak-rate 10 --rest 0.3"));
+}
+
+// Issue 20's target: the urban flip at 25 rad/s (2 s, realistic, the simulated ADIS16448-class
+// IMU): with the gyro, TE back's relative angular AVE <= 2% and at most half of the same run
+// without it; the linear AVE no worse.
+TEST(EndToEnd, UrbanFlipAt25RadPerSecondTheGyroHalvesTheAngularError) {
+  const fs::path dir = generate("urban_flip25", "urban", "flip", "realistic", 2.0, "--peak-rate 25", 3);
+  const Result without = estimate(dir, "noimu", kNoImu);
+  const Result with = estimate(dir, "imu", "");
+  EXPECT_LE(with.back_ang, 0.02 * with.mean_w);
+  EXPECT_LE(with.back_ang, 0.5 * without.back_ang);
+  EXPECT_LE(with.back_lin, without.back_lin);
+  EXPECT_GE(with.back_coverage, 0.99);
 }

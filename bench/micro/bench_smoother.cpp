@@ -4,11 +4,13 @@
 // the real-time factor of whole sequences (data duration / wall time), for the linear case and
 // the nonlinear ones (clock offset, tight Doppler, tight normal flow), and the estimator's
 // default (a Cauchy loss, solved by IRLS) with the camera and with one radar alone (then the
-// pipeline adds a weak zero prior on w_B per knot, as here).
+// pipeline adds a weak zero prior on w_B per knot, as here); and that default with a 200 Hz gyro
+// (its bias a slow state), with the camera and with the radar alone.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "twist/est/smoother.h"
@@ -30,7 +32,16 @@ Vec3 w_true(TimeNs tn) {
   return Vec3(1.2 * std::sin(2.7 * t + 1.0), 0.9 * std::sin(1.9 * t), 1.5 * std::cos(2.3 * t));
 }
 
-enum Mode { kLinear = 0, kOffset = 1, kTightDoppler = 2, kTightFlow = 3, kRobust = 4, kRobustRadarOnly = 5 };
+enum Mode {
+  kLinear = 0,
+  kOffset = 1,
+  kTightDoppler = 2,
+  kTightFlow = 3,
+  kRobust = 4,
+  kRobustRadarOnly = 5,
+  kRobustGyro = 6,
+  kRobustRadarGyro = 7
+};
 
 struct Feeder {
   Mode mode;
@@ -38,7 +49,9 @@ struct Feeder {
   std::normal_distribution<double> N{0.0, 1.0};
   std::uniform_real_distribution<double> U{-0.5, 0.5};
   std::vector<Pose> radars;
-  TimeNs tr = 0, tc = 1'234'567, tf = 3'000'000;
+  TimeNs tr = 0, tc = 1'234'567, tf = 3'000'000, tg = 321'000;
+  bool gyro() const { return mode == kRobustGyro || mode == kRobustRadarGyro; }
+  bool camera() const { return mode != kRobustRadarOnly && mode != kRobustRadarGyro; }
 
   explicit Feeder(Mode m) : mode(m) {
     radars.push_back(Pose{Quat::Identity(), Vec3(0.4, 0.5, 0.0)});
@@ -47,9 +60,19 @@ struct Feeder {
 
   // Adds every measurement stamped before t_end, in time order.
   void feed(FixedLagSmoother& s, TimeNs t_end) {
-    while (tr < t_end || tc < t_end || (mode == kTightFlow && tf < t_end)) {
-      const TimeNs next = std::min({tr, tc, mode == kTightFlow ? tf : tr});
-      if (next == tr) {
+    constexpr TimeNs kNone = std::numeric_limits<TimeNs>::max();
+    while (tr < t_end || (mode != kRobustRadarGyro && tc < t_end) || (mode == kTightFlow && tf < t_end) ||
+           (gyro() && tg < t_end)) {
+      const TimeNs next = std::min({tr, mode == kRobustRadarGyro ? kNone : tc, mode == kTightFlow ? tf : kNone,
+                                    gyro() ? tg : kNone});
+      if (gyro() && next == tg) {
+        GyroMeasurement m;
+        m.t = tg;
+        m.w_S = w_true(tg) + Vec3(0.01, -0.02, 0.015) + 0.005 * Vec3(N(rng), N(rng), N(rng));
+        m.cov = Mat3::Identity() * 2.5e-5;
+        s.add(m);
+        tg += 5 * kMs;
+      } else if (next == tr) {
         for (std::size_t k = 0; k < radars.size(); ++k) add_radar(s, static_cast<int>(k));
         tr += 50 * kMs;
       } else if (next == tc && mode == kRobustRadarOnly) {
@@ -128,7 +151,7 @@ SmootherOptions options_for(Mode m, int window) {
   o.window_knots = window;
   o.estimate_time_offsets = m == kOffset;
   o.tightly_coupled = m == kTightDoppler || m == kTightFlow;
-  if (m == kTightDoppler || m == kRobust || m == kRobustRadarOnly) o.loss = SmootherLoss::kCauchy;
+  if (m == kTightDoppler || m >= kRobust) o.loss = SmootherLoss::kCauchy;
   return o;
 }
 
@@ -162,6 +185,8 @@ BENCHMARK(BM_SmootherUpdate)
     ->Args({kTightFlow, 20})
     ->Args({kRobust, 20})
     ->Args({kRobustRadarOnly, 20})
+    ->Args({kRobustGyro, 20})
+    ->Args({kRobustRadarGyro, 20})
     ->Unit(benchmark::kMillisecond);
 
 // A whole 10 s sequence end to end (adds, updates when due, outputs at 200 Hz, final flush):
@@ -191,6 +216,8 @@ BENCHMARK(BM_SmootherSequence)
     ->Arg(kTightFlow)
     ->Arg(kRobust)
     ->Arg(kRobustRadarOnly)
+    ->Arg(kRobustGyro)
+    ->Arg(kRobustRadarGyro)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
