@@ -394,6 +394,65 @@ TEST(Pipeline, StreamQueriesTheSmootherAndCountsImu) {
   EXPECT_THROW(Pipeline(info.camera, info.radars, front_only).twist_at(0), std::logic_error);
 }
 
+// The gyro through the pipeline, radar only (a 3-D radar at B's origin sees no rotation): the
+// gyro gives w_B; an axis at the stated full scale is a bound, not a rate, so it is left out
+// and, with nothing else measuring it, w_x is NaN rather than the clipped 1 rad/s; with
+// use_imu false the IMU is only counted.
+TEST(Pipeline, GyroIsFusedAndItsSaturatedAxisLeftOut) {
+  const fs::path seq = make_radar_sequence("pipe_gyro", 3);
+  const SequenceInfo info = io::read_sequence_info(seq / "sequence.yaml");
+  ImuCalibration imu;
+  imu.rate_hz = 200.0;
+  imu.gyro_noise = 3.4e-4;
+  imu.gyro_range = 1.0;
+  imu.T_B_S.q = Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ()));
+  const Vec3 w_true(1.5, -0.2, 0.1);  // x beyond the full scale
+  const Mat3 R_SB = imu.T_B_S.R().transpose();
+  auto run = [&](const EstimatorOptions& opt) {
+    Pipeline p(std::nullopt, info.radars, opt, imu);
+    std::vector<TwistEstimate> out;
+    const auto scans = io::read_radar_csv(seq / "radar.csv", info.radars);
+    std::size_t k = 0;
+    for (TimeNs t = 0; t <= info.duration_ns; t += 5'000'000) {
+      for (; k < scans.size() && scans[k].t <= t; ++k) p.feed_scan(scans[k]);
+      Vec3 g = R_SB * w_true;
+      for (int i = 0; i < 3; ++i) g[i] = std::clamp(g[i], -imu.gyro_range, imu.gyro_range);
+      p.feed_imu({{t, g, Vec3(0, 0, 9.81)}});
+      for (const auto& e : p.take_twist()) out.push_back(e);
+    }
+    p.finish();
+    for (const auto& e : p.take_twist()) out.push_back(e);
+    return std::make_pair(out, p.summary());
+  };
+  EstimatorOptions opt;
+  opt.progress = false;
+  const auto [out, sum] = run(opt);
+  EXPECT_EQ(sum.imu_samples, 401u);
+  EXPECT_EQ(sum.gyro_fused, 401u);
+  // The IMU's x axis sees R_SB w: which of its axes clip is known from the sample.
+  const Vec3 g = R_SB * w_true;
+  std::size_t clipped_axes = 0;
+  for (int i = 0; i < 3; ++i) clipped_axes += std::abs(g[i]) >= 1.0;
+  ASSERT_EQ(clipped_axes, 1u);
+  EXPECT_EQ(sum.gyro_saturated, 401u);
+  ASSERT_GT(out.size(), 300u);
+  const TwistEstimate& e = out[out.size() / 2];
+  // The two unclipped IMU axes give w_B along them; the clipped one is unobserved: so w_B is
+  // known only in the plane they span, and NaN where it needs the clipped axis.
+  EXPECT_LT((e.v - truth_v(ns_to_s(e.t))).norm(), 0.01);
+  EXPECT_TRUE(std::isnan(e.w.x()) || std::isnan(e.w.y())) << e.w.transpose();
+  EXPECT_FALSE(std::abs(e.w.x() - 1.0) < 0.1);  // never the clipped value
+  // w_z rests on the gyro alone: exact samples, its bias at the prior's mean (0), its sigma the
+  // prior's (0.1 rad/s).
+  EXPECT_NEAR(e.w.z(), w_true.z(), 1e-3);
+  EXPECT_NEAR(std::sqrt(e.cov(5, 5)), opt.smoother.gyro_bias_prior_sigma, 0.01);
+  // use_imu false: counted, not fused.
+  opt.use_imu = false;
+  const auto [out2, sum2] = run(opt);
+  EXPECT_EQ(sum2.imu_samples, 401u);
+  EXPECT_EQ(sum2.gyro_fused, 0u);
+}
+
 // Bad input throws InputError saying which stream, which item and what is wrong.
 TEST(Pipeline, StreamBadInputGetsClearErrors) {
   SequenceInfo info;
