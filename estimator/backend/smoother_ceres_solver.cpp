@@ -373,6 +373,7 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
   Eigen::MatrixXd& Hd = Hd_;
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);  // from the knots at the start
   WindowFactor step;
+  step.gyro_bias_row = factor->gyro_bias_row;
   for (int it = 0; it < std::max(1, s_.opt.max_iterations); ++it) {
     affine.normal_equations(x, loss_.get(), &H, &g);
     // The step solves (H + lambda D) dx = -g with a Levenberg damping of 1e-8 of each diagonal

@@ -157,9 +157,9 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
 }
 
 bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
+  factor->gyro_bias_row = nb_ > 0 ? bias_row() : -1;  // before compute: it borders its group
   factor->compute(H_, s_.opt.observability_eps);
   factor->clock_index.clear();
-  factor->gyro_bias_row = nb_ > 0 ? bias_row() : -1;
   const Eigen::VectorXd x = factor->solve_columns(b_);
   Knots& K = s_.knots;
   for (TimeNs k = K.first_active; k <= K.last(); ++k) {

@@ -43,18 +43,52 @@ void WindowFactor::compute(const Eigen::MatrixXd& H, double eps) {
   refactor(H, eps);
 }
 
+namespace {
+
+// A's block of the rows and columns g (in g's order): read as a reversed block when g is a
+// descending run (the indexed copy cost a quarter of an IRLS step).
+void gather(const Eigen::MatrixXd& H, const std::vector<int>& g, Eigen::MatrixXd* out) {
+  const int m = static_cast<int>(g.size()), lo = g.back();
+  if (m > 0 && g.front() - lo == m - 1) {
+    *out = H.block(lo, lo, m, m).reverse();
+  } else {
+    *out = H(g, g);
+  }
+}
+
+}  // namespace
+
 void WindowFactor::refactor(const Eigen::MatrixXd& H, double eps) {
   factors.resize(groups.size());
+  borders.assign(groups.size(), Border());
   for (std::size_t k = 0; k < groups.size(); ++k) {
     const std::vector<int>& g = groups[k];
-    const int m = static_cast<int>(g.size()), lo = g.back();
-    if (g.front() - lo == m - 1) {
-      // A run of coordinates (all of them, with a lever arm): a reversed block, read as such
-      // (the indexed copy cost a quarter of an IRLS step).
-      gathered_ = H.block(lo, lo, m, m).reverse();
-    } else {
-      gathered_ = H(g, g);
+    Border& bd = borders[k];
+    if (gyro_bias_row >= 0) {
+      for (int i : g) (i >= gyro_bias_row && i < gyro_bias_row + 3 ? bd.edge : bd.core).push_back(i);
     }
+    if (bd.edge.size() == 3 && bd.core.size() >= 16) {
+      gather(H, bd.core, &gathered_);
+      factors[k].compute(gathered_, eps);
+      if (factors[k].full_rank()) {
+        const Eigen::MatrixXd B = H(bd.core, bd.edge);
+        bd.KinvB = factors[k].solve_columns(B);
+        Eigen::MatrixXd S = H(bd.edge, bd.edge) - B.transpose() * bd.KinvB;
+        S = 0.5 * (S + S.transpose()).eval();
+        // The same test as PsdFactor's: pivots of the Jacobi-scaled S above eps.
+        const Eigen::VectorXd d = H(bd.edge, bd.edge).diagonal();
+        Eigen::LLT<Eigen::MatrixXd> llt(S);
+        bool ok = llt.info() == Eigen::Success && d.minCoeff() > 0.0;
+        for (int i = 0; ok && i < 3; ++i) ok = llt.matrixLLT()(i, i) * llt.matrixLLT()(i, i) / d[i] > eps;
+        if (ok) {
+          bd.S_L = llt.matrixL();
+          bd.on = true;
+          continue;
+        }
+      }
+    }
+    bd = Border();
+    gather(H, g, &gathered_);
     factors[k].compute(gathered_, eps);
   }
 }
@@ -62,7 +96,17 @@ void WindowFactor::refactor(const Eigen::MatrixXd& H, double eps) {
 Eigen::MatrixXd WindowFactor::solve_columns(const Eigen::MatrixXd& B) const {
   Eigen::MatrixXd X = Eigen::MatrixXd::Zero(n, B.cols());
   for (std::size_t k = 0; k < groups.size(); ++k) {
-    X(groups[k], Eigen::all) = factors[k].solve_columns(B(groups[k], Eigen::all));
+    const Border& bd = borders[k];
+    if (!bd.on) {
+      X(groups[k], Eigen::all) = factors[k].solve_columns(B(groups[k], Eigen::all));
+      continue;
+    }
+    const Eigen::MatrixXd X0 = factors[k].solve_columns(B(bd.core, Eigen::all));  // K^-1 f
+    Eigen::MatrixXd y = B(bd.edge, Eigen::all) - bd.KinvB.transpose() * B(bd.core, Eigen::all);
+    bd.S_L.triangularView<Eigen::Lower>().solveInPlace(y);
+    bd.S_L.transpose().triangularView<Eigen::Upper>().solveInPlace(y);
+    X(bd.core, Eigen::all) = X0 - bd.KinvB * y;
+    X(bd.edge, Eigen::all) = y;
   }
   return X;
 }
@@ -80,14 +124,22 @@ Eigen::MatrixXd WindowFactor::quadratic_form(const Eigen::MatrixXd& B) const {
       if (nonzero) cols.push_back(static_cast<int>(c));
     }
     if (cols.empty()) continue;
-    C(cols, cols) += factors[k].quadratic_form(B(groups[k], cols));
+    const Border& bd = borders[k];
+    if (!bd.on) {
+      C(cols, cols) += factors[k].quadratic_form(B(groups[k], cols));
+      continue;
+    }
+    const Eigen::MatrixXd F = B(bd.core, cols);
+    Eigen::MatrixXd Z = B(bd.edge, cols) - bd.KinvB.transpose() * F;
+    bd.S_L.triangularView<Eigen::Lower>().solveInPlace(Z);
+    C(cols, cols) += factors[k].quadratic_form(F) + Z.transpose() * Z;
   }
   return C;
 }
 
 bool WindowFactor::determined(const Eigen::VectorXd& j) const {
   for (std::size_t k = 0; k < groups.size(); ++k) {
-    if (factors[k].full_rank()) continue;  // determines everything
+    if (borders[k].on || factors[k].full_rank()) continue;  // determines everything
     const Eigen::VectorXd jg = j(groups[k]);
     if (jg.squaredNorm() > 0.0 && !factors[k].determined(jg)) return false;
   }

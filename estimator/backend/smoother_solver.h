@@ -32,13 +32,28 @@ namespace twist::est::detail {
 // as w_x and w_y of a level 2-D radar alone): a few small systems cost far less than one large
 // one (an eigen-decomposition of a rank-deficient 120 x 120 window was a third of a nuScenes
 // radar-only run) and let an unobserved component leave the others untouched.
+//
+// The gyro bias couples every w knot: with it the group's band is gone, and a dense factor of a
+// 123-coordinate window cost 18 times the banded one (a third of a run with a gyro). So a group
+// that holds the bias is factored around it, H = [K B; B^T C] with K the knots (banded):
+//   S = C - B^T K^-1 B,   H^-1 [f; g] = [K^-1 (f - B y); y],  y = S^-1 (g - B^T K^-1 f),
+//   [F; G]^T H^-1 [F; G] = F^T K^-1 F + Z^T S^-1 Z,   Z = G - (K^-1 B)^T F,
+// when K and S are both of full rank (else the whole group takes the general route).
 struct WindowFactor {
   std::vector<std::vector<int>> groups;
-  std::vector<PsdFactor> factors;
+  std::vector<PsdFactor> factors;  // of the group, or of its knots K when bordered
   int n = 0;
   std::map<int, int> clock_index;  // clock id -> its row, for the offsets estimated
   int gyro_bias_row = -1;          // first of the gyro bias's 3 rows; -1: not in the window
+                                   //   (set it before compute: it borders the group)
   Eigen::MatrixXd gathered_;       // refactor()'s copy of a group's block, kept for its storage
+  struct Border {
+    bool on = false;
+    std::vector<int> core, edge;   // the group's knot rows (its order) and the bias rows
+    Eigen::MatrixXd KinvB;         // K^-1 B
+    Eigen::MatrixXd S_L;           // lower Cholesky factor of S
+  };
+  std::vector<Border> borders;     // per group
 
   void compute(const Eigen::MatrixXd& H, double eps);
   // Factors H over the groups found before (a matrix of the same non-zero pattern).
