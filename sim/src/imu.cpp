@@ -36,6 +36,8 @@ const io::Fields<ImuOptions>& ImuOptions::fields() {
       .value("gyroscope_noise_density", &S::gyroscope_noise_density, "rad/s/sqrt(Hz)", "white noise", io::ge(0))
       .value("gyroscope_random_walk", &S::gyroscope_random_walk, "rad/s^2/sqrt(Hz)", "bias random walk", io::ge(0))
       .value("gyroscope_turn_on_bias", &S::gyroscope_turn_on_bias, "rad/s", "sigma of the initial bias", io::ge(0))
+      .value<Vec3, io::ArrayCodec<Vec3, 3>>("gyroscope_bias", &S::gyroscope_bias, "rad/s", "known bias added to the drawn one")
+      .rule("gyroscope_bias", [](const S& o) { return o.gyroscope_bias.allFinite(); }, "must be finite")
       .value("accelerometer_noise_density", &S::accelerometer_noise_density, "m/s^2/sqrt(Hz)", "white noise", io::ge(0))
       .value("accelerometer_random_walk", &S::accelerometer_random_walk, "m/s^3/sqrt(Hz)", "bias random walk", io::ge(0))
       .value("accelerometer_turn_on_bias", &S::accelerometer_turn_on_bias, "m/s^2", "sigma of the initial bias", io::ge(0))
@@ -66,7 +68,7 @@ ImuCalibration ImuOptions::calibration() const {
 
 ImuModel::ImuModel(const ImuOptions& o) : o_(o), rng_(o.seed) {
   if (!(o.rate_hz > 0)) throw InputError("ImuOptions", "rate_hz", "must be > 0");
-  bg_ = o_.gyroscope_turn_on_bias * gauss();
+  bg_ = o_.gyroscope_turn_on_bias * gauss() + o_.gyroscope_bias;
   ba_ = o_.accelerometer_turn_on_bias * gauss();
 }
 

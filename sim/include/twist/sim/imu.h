@@ -23,6 +23,7 @@ struct ImuOptions {
   double gyroscope_noise_density = 0.0;     // rad/s/sqrt(Hz)
   double gyroscope_random_walk = 0.0;       // rad/s^2/sqrt(Hz)
   double gyroscope_turn_on_bias = 0.0;      // rad/s, sigma of the initial bias
+  Vec3 gyroscope_bias = Vec3::Zero();       // rad/s, a known bias added to that draw (tests)
   double accelerometer_noise_density = 0.0; // m/s^2/sqrt(Hz)
   double accelerometer_random_walk = 0.0;   // m/s^3/sqrt(Hz)
   double accelerometer_turn_on_bias = 0.0;  // m/s^2, sigma of the initial bias
