@@ -37,6 +37,9 @@ SequenceInfo sample_info() {
   ImuCalibration imu;
   imu.rate_hz = 400;
   imu.gyro_noise = 1.7e-4;
+  imu.time_offset_ns = 2500;
+  imu.gyro_range = 34.9;
+  imu.acc_range = 156.9;
   s.imu = imu;
   return s;
 }
@@ -86,6 +89,10 @@ TEST(IoSequenceYaml, RoundTrip) {
   EXPECT_EQ(b.radars[1].T_B_S.t, a.radars[1].T_B_S.t);
   ASSERT_TRUE(b.imu);
   EXPECT_EQ(b.imu->rate_hz, 400);
+  EXPECT_EQ(b.imu->gyro_noise, 1.7e-4);
+  EXPECT_EQ(b.imu->time_offset_ns, 2500);
+  EXPECT_EQ(b.imu->gyro_range, 34.9);
+  EXPECT_EQ(b.imu->acc_range, 156.9);
 }
 
 TEST(IoSequenceYaml, MissingKeyNamesFileAndLine) {

@@ -401,6 +401,28 @@ TEST(SimImu, NoiseAndRandomWalkHaveTheConfiguredSpread) {
   EXPECT_NEAR(rms(dba), o.accelerometer_random_walk * std::sqrt(dt), 0.01 * o.accelerometer_random_walk * std::sqrt(dt));
 }
 
+TEST(SimImu, FullScaleClipsEachAxisAndAKnownBiasIsAdded) {
+  // A realistic gyro clips at 2000 deg/s, its accelerometer at 16 g: an axis beyond reads the
+  // full scale exactly, the others are untouched (noise and bias aside). A stated bias adds to
+  // the turn-on draw, which the same seed replays.
+  ImuOptions o = ImuOptions::realistic();
+  EXPECT_NEAR(o.gyroscope_range, 2000.0 * M_PI / 180.0, 1e-12);
+  EXPECT_NEAR(o.accelerometer_range, 16.0 * 9.80665, 1e-12);
+  o.seed = 9;
+  ImuModel plain(o);
+  o.gyroscope_bias = Vec3(0.05, -0.05, 0.02);
+  ImuModel biased(o);
+  EXPECT_LT((biased.gyro_bias() - plain.gyro_bias() - o.gyroscope_bias).norm(), 1e-15);
+  const ImuSample s = biased.measure(0, Vec3(50.0, -40.0, 1.0), Vec3(0, 0, 200.0));
+  EXPECT_EQ(s.gyro.x(), o.gyroscope_range);
+  EXPECT_EQ(s.gyro.y(), -o.gyroscope_range);
+  EXPECT_NEAR(s.gyro.z(), 1.0 + o.gyroscope_bias.z(), 0.05);  // turn-on bias 8.7e-3, noise 4.8e-3
+  EXPECT_EQ(s.acc.z(), o.accelerometer_range);
+  // The sequence's calibration says where it clips, for the estimator.
+  EXPECT_EQ(o.calibration().gyro_range, o.gyroscope_range);
+  EXPECT_EQ(o.calibration().acc_range, o.accelerometer_range);
+}
+
 TEST(SimImu, TurnOnBiasSpreadAndDeterminism) {
   ImuOptions o = ImuOptions::realistic();
   std::vector<double> b;
