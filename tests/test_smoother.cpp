@@ -800,6 +800,32 @@ TEST(Smoother, CameraClockOffsetOfFiveMillisecondsRecovered) {
   }
 }
 
+TEST(Smoother, CameraClockOffsetRecoveredAgainstTheGyro) {
+  // One radar at B's origin (it sees no rotation), a gyro on the IMU clock (held at its stated
+  // offset) and the camera 5 ms late on its own: the gyro makes the camera's offset observable
+  // (w_B on both clocks) where the radar alone could not. The same bounds as with two radars.
+  SmootherOptions o;
+  o.estimate_time_offsets = true;
+  for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+    Scenario su;
+    su.seed = seed;
+    su.sigma_w = 0.01;
+    su.camera_offset = 5 * kMs;
+    su.gyro_hz = 200.0;
+    su.radars = {Radar{}};
+    FixedLagSmoother s(o);
+    const Truth truth = sine_truth();
+    run(s, truth, su, 0, 3 * kNsPerS);
+    const double est = s.camera_time_offset_ns();
+    const double sig = s.camera_time_offset_sigma_ns();
+    std::cout << "seed " << seed << ": camera offset against the gyro " << est * 1e-6 << " ms (sigma "
+              << sig * 1e-6 << " ms)\n";
+    EXPECT_NEAR(est, 5e6, 0.5e6);
+    ASSERT_TRUE(std::isfinite(sig));
+    EXPECT_LT(std::abs(est - 5e6), 3.0 * sig);
+  }
+}
+
 TEST(Smoother, SecondRadarClockOffsetRecovered) {
   // Radar 1 stamps its scans 3 ms early; radar 0 is the time base and both see v_B (through
   // their lever arms): the offset shows through the linear acceleration.
