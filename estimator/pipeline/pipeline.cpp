@@ -138,10 +138,14 @@ void EstimatorSummary::print(std::ostream& os) const {
          << gyro_noise_found.y() << " / " << gyro_noise_found.z() << " rad/s per sample (x / y / z)";
     if (gyro_bias_sigma.allFinite()) {
       os << "; gyro bias";
-      for (int i = 0; i < 3; ++i)
-        os << " " << "xyz"[i] << " " << std::setprecision(3)
-           << (std::isfinite(gyro_bias[i]) ? io::number_text(gyro_bias[i]) : std::string("unobserved")) << " +- "
-           << gyro_bias_sigma[i];
+      for (int i = 0; i < 3; ++i) {
+        os << " " << "xyz"[i] << " " << std::setprecision(3);
+        if (std::isfinite(gyro_bias[i])) {
+          os << gyro_bias[i] << " +- " << gyro_bias_sigma[i];
+        } else {
+          os << "unobserved";
+        }
+      }
       os << " rad/s";
     }
     os << "\n";
