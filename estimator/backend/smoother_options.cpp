@@ -42,9 +42,9 @@ const io::Fields<SmootherOptions>& SmootherOptions::fields() {
       .value("function_tolerance", &S::function_tolerance, "", "Ceres relative cost change to stop", in(0, 1, "()"))
       .value("observability_eps", &S::observability_eps, "", "eigenvalue of the scaled information deemed zero", in(0, 1e-2, "()"))
       .value("max_sigma_angular", &S::max_sigma_angular, "rad/s", "outputs of w_B less certain than this are NaN (0: no limit)", ge(0))
+      .value("max_sigma_linear", &S::max_sigma_linear, "m/s", "the same for v_B", ge(0))
       .value("gyro_bias_prior_sigma", &S::gyro_bias_prior_sigma, "rad/s", "prior on the gyro bias at its first sample; 0: none", ge(0))
       .value("gyro_bias_random_walk", &S::gyro_bias_random_walk, "rad/s^2/sqrt(Hz)", "the gyro bias's drift", ge(0))
-      .value("max_sigma_linear", &S::max_sigma_linear, "m/s", "the same for v_B", ge(0))
       .rule("max_gap_ns", [](const S& o) { return o.max_gap_ns > 2 * o.knot_spacing_ns; },
             "must exceed two knot spacings");
   return f;

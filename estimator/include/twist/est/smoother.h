@@ -87,14 +87,14 @@ struct SmootherOptions {
   double max_sigma_angular = 1.0;        // rad/s: an output component with a larger standard
                                          //   deviation is NaN: the spline extrapolated it past
                                          //   its data (0: no limit; outputs with covariance)
-  double gyro_bias_prior_sigma = 0.1;   // rad/s, prior on each gyro bias component at its first
+  double max_sigma_linear = 10.0;        // m/s, the same for v_B; wide, since one radar alone
+                                         //   gives v_y through the prior on w and its lever arm
+                                         //   (nuScenes front radar: 1.5 to 2.5 m/s, and wanted)
+  double gyro_bias_prior_sigma = 0.1;    // rad/s, prior on each gyro bias component at its first
                                          //   sample (and after a restart); 0: none, then a gyro
                                          //   alone leaves w_B and the bias unobserved
   double gyro_bias_random_walk = 1e-4;   // rad/s^2/sqrt(Hz), the bias's drift between windows
                                          //   (the pipeline takes the IMU calibration's, if stated)
-  double max_sigma_linear = 10.0;        // m/s, the same for v_B; wide, since one radar alone
-                                         //   gives v_y through the prior on w and its lever arm
-                                         //   (nuScenes front radar: 1.5 to 2.5 m/s, and wanted)
 
   // True when the problem is linear in the knots (direct solve, exact marginalisation).
   bool linear() const {
