@@ -60,6 +60,7 @@ Truth sine_truth() {
 struct Radar {
   Pose T_B_S;
   bool planar = false;  // 2-D radar: vz unobservable
+  double scale = 0.0;   // its Doppler scale error: it reports (1 + scale) v_S
 };
 
 struct Scenario {
@@ -71,6 +72,7 @@ struct Scenario {
   Mat3 R_BC = Eigen::AngleAxisd(0.4, Vec3(0.2, 1.0, -0.3).normalized()).toRotationMatrix();
   TimeNs camera_offset = 0;   // a camera sample stamped t happened at t + camera_offset
   double angular_outliers = 0.0;  // fraction replaced by gross errors
+  double radar_outliers = 0.0;    // fraction of radar velocities replaced by gross errors
   TimeNs camera_until = std::numeric_limits<TimeNs>::max();  // no camera samples after it
   double gyro_hz = 0.0;       // 0: no gyro
   double sigma_g = 0.0048;    // rad/s per axis and sample (3.4e-4 rad/s/sqrt(Hz) at 200 Hz)
@@ -134,15 +136,16 @@ RunResult run(FixedLagSmoother& s, const Truth& truth, const Scenario& su, TimeN
         m.radar = static_cast<int>(k);
         m.T_B_S = r.T_B_S;
         const Vec3 vt = radar_vS(truth, r, tr);
-        m.v_S = vt;
+        m.v_S = (1.0 + r.scale) * vt;
         if (su.noise) m.v_S += su.sigma_v * Vec3(N(rng), N(rng), N(rng));
+        if (su.radar_outliers > 0.0 && U(rng) < su.radar_outliers) m.v_S += 2.0 * Vec3(N(rng), N(rng), N(rng));
         m.cov = Mat3::Identity() * su.sigma_v * su.sigma_v;
         if (r.planar) {
           m.v_S.z() = nan();
           m.cov.row(2).setConstant(nan());
           m.cov.col(2).setConstant(nan());
         }
-        if (k == 0 && !r.planar) res.front_err_v += (m.v_S - vt).norm();
+        if (k == 0 && !r.planar) res.front_err_v += (m.v_S / (1.0 + r.scale) - vt).norm();
         const Admission a = s.add(m);
         // Only a first scan whose clock offset puts it before the window may be refused.
         EXPECT_TRUE(a.accepted || tr == t_begin) << a.reason;
@@ -748,6 +751,147 @@ TEST(Smoother, RefusesBadGyroSamplesWithReasons) {
   EXPECT_TRUE(s.add(g).accepted);
   EXPECT_EQ(s.stats().gyro_samples, 1);
   EXPECT_THROW(s.set_imu_time_offset(1), std::logic_error);
+}
+
+// ------------------------------------------------------------------ Doppler scales
+
+namespace {
+
+// Two radars at different mounts: radar 1 reads its Doppler 1% high.
+Scenario two_radars(double scale1) {
+  Scenario su;
+  su.radars = {Radar{Pose{Quat::Identity(), Vec3(0.3, 0.1, 0.0)}},
+               Radar{Pose{Quat(Eigen::AngleAxisd(1.0, Vec3::UnitZ())), Vec3(-0.2, 0.4, 0.1)}}};
+  su.radars[1].scale = scale1;
+  return su;
+}
+
+}  // namespace
+
+TEST(Smoother, DopplerScaleOfTheSecondRadarRecoveredExactly) {
+  // Exact data, no prior: radar 1 sees the same v_B as the reference radar 0, 1% too fast. Every
+  // solver must return that 1% and the spline to numerical precision.
+  SmootherOptions o = exact_options();
+  o.estimate_doppler_scales = true;
+  o.doppler_scale_prior_sigma = 0.0;
+  const Truth truth = spline_truth(o.knot_spacing_ns, 2 * kNsPerS, 23);
+  Scenario su = two_radars(0.01);
+  su.noise = false;
+  su.radar_hz = 100.0;
+  for (const auto& [name, opt] : solver_variants(o)) {
+    FixedLagSmoother s(opt);
+    const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+    ASSERT_GT(r.out.size(), 350u) << name;
+    const Errors e = errors(r.out, truth);
+    EXPECT_LT(e.max_v, 1e-6) << name;
+    EXPECT_LT(e.max_w, 1e-6) << name;
+    EXPECT_NEAR(s.doppler_scale(1), 0.01, 1e-9) << name;
+    EXPECT_TRUE(std::isfinite(s.doppler_scale_sigma(1))) << name;
+    EXPECT_EQ(s.doppler_scale(0), 0.0) << name;  // the reference
+    EXPECT_EQ(s.doppler_scale_sigma(0), 0.0) << name;
+  }
+}
+
+TEST(Smoother, DopplerScaleOfOnePercentRecoveredWithinATenthOfAPercent) {
+  // Issue 20's target on the smoother: a 1% scale error on one of two radars, each giving
+  // v_S with 0.01 m/s per axis at 20 Hz (a 4-D radar scan's least-squares ego-velocity), 6 s of
+  // motion outside the model at |v| ~ 4.5 m/s. The ratio of both radars' speeds gives
+  // var(kappa) ~ (sigma / |v|)^2 (1 / N_0 + 1 / N_1) over N = 120 scans each: sigma ~ 3e-4, so
+  // 0.1% is 3.5 sigma; checked within 0.1% and 4 sigmas.
+  SmootherOptions o;
+  o.estimate_doppler_scales = true;
+  Scenario su = two_radars(0.01);
+  su.sigma_v = 0.01;
+  const Truth truth = sine_truth();
+  for (const auto& [name, opt] : solver_variants(o)) {
+    for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+      su.seed = seed;
+      FixedLagSmoother s(opt);
+      const RunResult r = run(s, truth, su, 0, 6 * kNsPerS);
+      const double err = s.doppler_scale(1) - 0.01, sd = s.doppler_scale_sigma(1);
+      std::cout << name << " seed " << seed << ": scale error " << err << ", sigma " << sd << "\n";
+      EXPECT_LT(std::abs(err), 0.001) << name << " seed " << seed;
+      EXPECT_LT(std::abs(err), 4.0 * sd) << name << " seed " << seed;
+      EXPECT_LT(errors(r.out, truth, kNsPerS).mean_v, r.front_err_v) << name << " seed " << seed;
+    }
+  }
+}
+
+TEST(Smoother, DopplerScalesWithoutAReferenceFromLeverArmsInRotation) {
+  // No reference radar: both scales are free. Their ratio is seen as before; the common scale
+  // only through w_B x t_BS (w_B from the camera, scale-free), ~0.4 m/s here: it is known far
+  // less well, and the covariance must say so (errors within 4 sigmas; the absolute scale's
+  // sigma several times the relative one's).
+  SmootherOptions o;
+  o.estimate_doppler_scales = true;
+  o.doppler_scale_reference = -1;
+  Scenario su = two_radars(0.01);
+  su.sigma_v = 0.02;
+  su.radars[0].scale = -0.005;
+  FixedLagSmoother s(o);
+  run(s, sine_truth(), su, 0, 6 * kNsPerS);
+  for (int k = 0; k < 2; ++k) {
+    const double err = s.doppler_scale(k) - su.radars[k].scale, sd = s.doppler_scale_sigma(k);
+    std::cout << "radar " << k << ": scale error " << err << ", sigma " << sd << "\n";
+    ASSERT_TRUE(std::isfinite(sd));
+    EXPECT_LT(std::abs(err), 4.0 * sd) << k;
+    EXPECT_GT(sd, 1e-3) << k;  // far above the 4e-4 of the relative scale
+  }
+}
+
+TEST(Smoother, DopplerScaleOutliersAreRejectedByTheRobustLoss) {
+  // 5% of the radar velocities carry 2 m/s gross errors (200 sigmas): with the Cauchy loss the
+  // scale is still within the target (0.1%) and its own 4 sigmas, as without outliers.
+  SmootherOptions o;
+  o.estimate_doppler_scales = true;
+  o.loss = SmootherLoss::kCauchy;
+  Scenario su = two_radars(0.01);
+  su.sigma_v = 0.01;
+  su.radar_outliers = 0.05;
+  FixedLagSmoother s(o);
+  const Truth truth = sine_truth();
+  run(s, truth, su, 0, 6 * kNsPerS);
+  const double err = s.doppler_scale(1) - 0.01;
+  std::cout << "robust: scale error " << err << ", sigma " << s.doppler_scale_sigma(1) << "\n";
+  EXPECT_LT(std::abs(err), 0.001);
+  EXPECT_LT(std::abs(err), 4.0 * s.doppler_scale_sigma(1));
+}
+
+TEST(Smoother, OneRadarAloneLeavesItsDopplerScaleNaN) {
+  // One radar and no reference: kappa and v_B trade exactly (no lever arm in rotation at the
+  // body origin), so only the prior holds kappa and the scale is NaN, its sigma the prior's;
+  // v_B is still given, with the prior's scale uncertainty in its covariance.
+  SmootherOptions o;
+  o.estimate_doppler_scales = true;
+  o.doppler_scale_reference = -1;
+  Scenario su;
+  FixedLagSmoother s(o);
+  const RunResult r = run(s, sine_truth(), su, 0, 2 * kNsPerS);
+  EXPECT_TRUE(std::isnan(s.doppler_scale(0)));
+  EXPECT_NEAR(s.doppler_scale_sigma(0), o.doppler_scale_prior_sigma, 0.1 * o.doppler_scale_prior_sigma);
+  EXPECT_TRUE(std::isnan(s.doppler_scale(3)));  // a radar that never spoke
+  ASSERT_FALSE(r.out.empty());
+  const TwistEstimate& e = r.out[r.out.size() / 2];
+  EXPECT_TRUE(e.v.allFinite());
+  // sigma of v_B along v grows by about |v| sigma_s (4.5 m/s x 0.02 = 0.09 m/s).
+  const Vec3 u = e.v.normalized();
+  EXPECT_GT(std::sqrt(u.dot(e.cov.topLeftCorner<3, 3>() * u)), 0.05);
+}
+
+TEST(Smoother, DopplerScaleOptionsRefuseWhatTheyCannotDo) {
+  SmootherOptions o;
+  o.estimate_doppler_scales = true;
+  o.weights = SmootherWeights::kFixed;
+  EXPECT_NE(o.validate().find("weights: covariance"), std::string::npos) << o.validate();
+  o.weights = SmootherWeights::kCovariance;
+  o.doppler_scale_reference = -2;
+  EXPECT_NE(o.validate().find("doppler_scale_reference"), std::string::npos) << o.validate();
+  o.doppler_scale_reference = 0;
+  EXPECT_EQ(o.validate(), "");
+  SmootherOptions off;  // not estimated: NaN, not 0
+  FixedLagSmoother s(off);
+  EXPECT_TRUE(std::isnan(s.doppler_scale(0)));
+  EXPECT_TRUE(std::isnan(s.doppler_scale_sigma(0)));
 }
 
 TEST(Smoother, PlanarRadarLeavesVzNaN) {

@@ -90,6 +90,30 @@ TEST(SmootherCosts, RadarVelocityValueAndJacobians) {
   expect_jacobians_ok(*cost, p);
 }
 
+TEST(SmootherCosts, RadarVelocityWithDopplerScaleValueAndJacobians) {
+  // A radar that reads (1 + s) v_S: at kappa = 1 / (1 + s) the residual is that of the true v_S.
+  Fixture f;
+  RadarVelocityMeasurement m;
+  m.t = f.t_stamp;
+  m.T_B_S = random_pose(f.rng);
+  const Vec3 vb = f.v.value(f.tau()), wb = f.w.value(f.tau());
+  const Vec3 vS = m.T_B_S.R().transpose() * (vb + wb.cross(m.T_B_S.t));
+  const double s = 0.013;
+  m.v_S = (1.0 + s) * vS;
+  Eigen::Matrix<double, -1, 3> L;
+  ASSERT_EQ(whitening_3d(m.v_S, Mat3::Identity() * 0.01, &L), "");
+  std::unique_ptr<ceres::CostFunction> cost(make_radar_velocity_cost(m, L, f.st(), true));
+  ASSERT_EQ(cost->parameter_block_sizes().size(), 2u * kSplineOrder + 2);
+  auto p = f.params(true);
+  double kappa = 1.0 / (1.0 + s);
+  p.push_back(&kappa);
+  Eigen::Vector3d r;
+  ASSERT_TRUE(cost->Evaluate(p.data(), r.data(), nullptr));
+  EXPECT_LT(r.norm(), 1e-12);
+  kappa = 0.97;
+  expect_jacobians_ok(*cost, p);
+}
+
 TEST(SmootherCosts, RadarVelocityWithUnobservableVz) {
   Fixture f;
   RadarVelocityMeasurement m;

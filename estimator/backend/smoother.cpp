@@ -44,6 +44,7 @@ struct FixedLagSmoother::Impl {
   ClockSet clocks;
   Knots knots;
   GyroBias gyro;
+  DopplerScales scales;
   std::unique_ptr<WindowSolver> solver;
   TimeNs out_period = 0;  // 0: no output
   TimeNs update_period = 0;
@@ -61,12 +62,12 @@ struct FixedLagSmoother::Impl {
   TimeNs factor_base = 0;  // absolute index of its first knot
   int factor_knots = 0;    // knots it covers
 
-  explicit Impl(const SmootherOptions& o) : opt(o), clocks(opt), knots(opt.knot_spacing_ns) {
+  explicit Impl(const SmootherOptions& o) : opt(o), clocks(opt), knots(opt.knot_spacing_ns), scales(opt) {
     if (std::string bad = opt.validate(); !bad.empty())
       throw std::invalid_argument("smoother options: " + bad);
     out_period = opt.output_rate_hz > 0 ? std::max<TimeNs>(1, s_to_ns(1.0 / opt.output_rate_hz)) : 0;
     update_period = opt.update_rate_hz > 0 ? s_to_ns(1.0 / opt.update_rate_hz) : 0;
-    const WindowState state{opt, stats, clocks, knots, gyro};
+    const WindowState state{opt, stats, clocks, knots, gyro, scales};
     solver = opt.linear() ? make_linear_solver(state) : make_ceres_solver(state);
   }
 
@@ -260,6 +261,14 @@ struct FixedLagSmoother::Impl {
 
   double offset_sigma_ns(int id) const { return has_estimate ? factor.offset_sigma_ns(id) : nan(); }
   Vec3 gyro_bias_sigma() const { return has_estimate ? factor.gyro_bias_sigma() : Vec3::Constant(nan()); }
+  // Of kappa = 1 / (1 + s): sigma_s = sigma_kappa / kappa^2.
+  double doppler_scale_sigma(int radar) const {
+    if (!opt.estimate_doppler_scales) return nan();
+    if (!scales.free(radar)) return 0.0;  // the reference: held
+    const DopplerScale* d = scales.find(radar);
+    if (!has_estimate || d == nullptr) return nan();
+    return factor.doppler_scale_sigma(radar) / (d->kappa * d->kappa);
+  }
   double offset_ns(int id) const {
     const Clock* c = clocks.find(id);
     return c == nullptr ? 0.0 : c->offset_s * 1e9;
@@ -335,6 +344,14 @@ Vec3 FixedLagSmoother::gyro_bias() const {
   for (int c = 0; c < 3; ++c)
     if (!(sd[c] < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd[c]))) b[c] = nan();
   return b;
+}
+double FixedLagSmoother::doppler_scale_sigma(int radar) const { return impl_->doppler_scale_sigma(radar); }
+double FixedLagSmoother::doppler_scale(int radar) const {
+  const double sd = impl_->doppler_scale_sigma(radar);
+  if (sd == 0.0) return 0.0;  // the reference
+  const double prior = impl_->opt.doppler_scale_prior_sigma;
+  if (!(sd < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd))) return nan();
+  return 1.0 / impl_->scales.find(radar)->kappa - 1.0;
 }
 const SmootherOptions& FixedLagSmoother::options() const { return impl_->opt; }
 const SmootherStats& FixedLagSmoother::stats() const { return impl_->stats; }

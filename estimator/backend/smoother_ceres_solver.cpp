@@ -65,6 +65,8 @@ class CeresWindowSolver final : public WindowSolver {
                      s_.opt.observability_eps, &prior_);
     diffuse_prior(&prior_, s_.gyro.data(), gyro_bias_step_variance(s_.opt, s_.knots.dt_s),
                   s_.opt.observability_eps);
+    for (auto& [radar, d] : s_.scales.all())
+      diffuse_prior(&prior_, &d.kappa, doppler_scale_step_variance(s_.opt, s_.knots.dt_s), s_.opt.observability_eps);
   }
   void end_update() override {
     terms_.clear();  // they point into the items erased next
@@ -76,6 +78,7 @@ class CeresWindowSolver final : public WindowSolver {
     prior_ = Prior();
     for (auto& [id, c] : s_.clocks.all()) c.in_prior = false;
     s_.gyro.in_prior = false;
+    for (auto& [radar, d] : s_.scales.all()) d.in_prior = false;
   }
   TimeNs held_segment() const override { return held_segment_; }
 
@@ -88,6 +91,7 @@ class CeresWindowSolver final : public WindowSolver {
   void add_smoothness_terms(std::vector<Term>* terms);
   void add_clock_priors();
   void add_gyro_bias_prior();
+  void add_scale_priors();
   std::vector<Term> build_terms(bool flush);
   bool offset_observable(int id) const;
   void minimise(ceres::Problem& problem, const std::vector<double*>& free_clocks, bool settled);
@@ -194,7 +198,13 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
     return bl;
   };
   switch (it.kind) {
-    case Kind::kRadar: push(make_radar_velocity_cost(it.radar, it.L, st), blocks(true), true); break;
+    case Kind::kRadar: {
+      const bool scale = s_.scales.free(it.radar.radar);
+      auto bl = blocks(true);
+      if (scale) bl.push_back(&s_.scales.scale(it.radar.radar).kappa);
+      push(make_radar_velocity_cost(it.radar, it.L, st, scale), bl, true);
+      break;
+    }
     case Kind::kAngular: push(make_angular_velocity_cost(it.angular, it.L, st), blocks(false), true); break;
     case Kind::kGyro: {
       auto bl = blocks(false);
@@ -204,9 +214,12 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
     }
     case Kind::kDoppler: {
       const auto& m = it.doppler;
+      const bool scale = s_.scales.free(m.radar);
+      auto bl = blocks(true);
+      if (scale) bl.push_back(&s_.scales.scale(m.radar).kappa);
       for (std::size_t i = 0; i < m.points.size(); ++i) {
         const double s = m.sigma.size() == 1 ? m.sigma[0] : m.sigma[i];
-        push(make_doppler_cost(m.points[i], m.doppler[i], s, m.T_B_S, st), blocks(true), true);
+        push(make_doppler_cost(m.points[i], m.doppler[i], s, m.T_B_S, st, scale), bl, true);
       }
       break;
     }
@@ -216,6 +229,7 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
         auto bl = blocks(true);
         bl.push_back(&it.rho);
         push(make_normal_flow_cost(f, it.flow.T_B_C, st), bl, true);
+        terms->back().depth = &it.rho;
       }
       if (s_.opt.inverse_depth_prior_sigma > 0.0) {
         Eigen::MatrixXd A(1, 1);
@@ -223,6 +237,7 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
         Eigen::VectorXd c(1);
         c[0] = -it.rho0 / s_.opt.inverse_depth_prior_sigma;
         push(make_linear_cost(A, c, {1}), {&it.rho}, false);
+        terms->back().depth = &it.rho;
       }
       break;
     }
@@ -280,6 +295,18 @@ void CeresWindowSolver::add_gyro_bias_prior() {
   }
 }
 
+// A radar's Doppler scale prior N(1, sigma^2) on kappa joins with its first velocity.
+void CeresWindowSolver::add_scale_priors() {
+  for (const auto& it : items_) {
+    const int radar = it.kind == Kind::kRadar ? it.radar.radar : it.kind == Kind::kDoppler ? it.doppler.radar : -1;
+    if (radar < 0 || !s_.scales.free(radar)) continue;
+    DopplerScale& d = s_.scales.scale(radar);
+    if (d.in_prior || !(s_.opt.doppler_scale_prior_sigma > 0.0)) continue;
+    append_prior(&prior_, &d.kappa, 1, s_.opt.doppler_scale_prior_sigma);
+    d.in_prior = true;
+  }
+}
+
 std::vector<Term> CeresWindowSolver::build_terms(bool flush) {
   std::vector<Term> terms;
   held_segment_ = choose_held_segment(flush);
@@ -287,6 +314,7 @@ std::vector<Term> CeresWindowSolver::build_terms(bool flush) {
   add_smoothness_terms(&terms);
   add_clock_priors();
   add_gyro_bias_prior();
+  add_scale_priors();
   if (!prior_.empty()) {
     Term t;
     t.cost.reset(make_linear_cost(prior_.A, prior_.c, prior_.sizes));
@@ -374,6 +402,7 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);  // from the knots at the start
   WindowFactor step;
   step.gyro_bias_row = factor->gyro_bias_row;
+  step.scale_row = factor->scale_row;
   for (int it = 0; it < std::max(1, s_.opt.max_iterations); ++it) {
     affine.normal_equations(x, loss_.get(), &H, &g);
     // The step solves (H + lambda D) dx = -g with a Levenberg damping of 1e-8 of each diagonal
@@ -400,6 +429,7 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
       }
     }
     if (factor->gyro_bias_row >= 0) s_.gyro.b += dx.segment<3>(factor->gyro_bias_row);
+    for (const auto& [radar, row] : factor->scale_row) s_.scales.scale(radar).kappa += dx[row];
     ++s_.stats.solver_iterations;
     if (!(dx.dot(H * dx) > 1e-6)) break;
   }
@@ -414,8 +444,8 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
 }
 
 // Rows of the active knots (v, w of each), after them the estimated offsets that a term holds,
-// then the gyro bias; those rows go into factor->clock_index and gyro_bias_row when a factor is
-// given.
+// then the gyro bias, then the Doppler scales; those rows go into factor->clock_index,
+// gyro_bias_row and scale_row when a factor is given.
 std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFactor* factor, int* knot_params,
                                                                      int* n_out) const {
   Knots& K = s_.knots;
@@ -446,12 +476,20 @@ std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFac
     index[s_.gyro.data()] = n;
     n += 3;
   }
+  if (factor) factor->scale_row.clear();
+  for (auto& [radar, d] : s_.scales.all()) {
+    bool used = false;
+    for (const auto& t : terms_) used = used || std::find(t.blocks.begin(), t.blocks.end(), &d.kappa) != t.blocks.end();
+    if (!used) continue;
+    if (factor) factor->scale_row[radar] = n;
+    index[&d.kappa] = n++;
+  }
   *n_out = n;
   return index;
 }
 
 // Information of the whole window at the solution: covariance and observability. Layout: the
-// active knots, the estimated offsets, the gyro bias.
+// active knots, the estimated offsets, the gyro bias, the Doppler scales.
 void CeresWindowSolver::window_information(WindowFactor* factor) {
   int knot_params = 0, n = 0;
   const auto index = window_index(factor, &knot_params, &n);

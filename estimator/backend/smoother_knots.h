@@ -77,6 +77,33 @@ struct GyroBias {
   double* data() { return b.data(); }
 };
 
+// Doppler scale of one radar: kappa = 1 / (1 + s), s the error of its Doppler's scale (a radar
+// reading (1 + s) times the range rate), a scalar Ceres block like an offset, one value over
+// the window. Estimating kappa rather than s keeps the radar residual affine (smoother_costs).
+struct DopplerScale {
+  double kappa = 1.0;     // current estimate
+  bool in_prior = false;  // its initial prior has been put into the marginalisation prior
+};
+
+// The radars' scales: which are estimated, and their values (std::map: stable addresses).
+class DopplerScales {
+ public:
+  explicit DopplerScales(const SmootherOptions& opt)
+      : on_(opt.estimate_doppler_scales), reference_(opt.doppler_scale_reference) {}
+  bool free(int radar) const { return on_ && radar != reference_; }
+  DopplerScale& scale(int radar) { return scales_[radar]; }
+  const DopplerScale* find(int radar) const {
+    auto f = scales_.find(radar);
+    return f == scales_.end() ? nullptr : &f->second;
+  }
+  std::map<int, DopplerScale>& all() { return scales_; }
+
+ private:
+  bool on_ = false;
+  int reference_ = -1;
+  std::map<int, DopplerScale> scales_;
+};
+
 class Knots {
  public:
   explicit Knots(TimeNs dt) : dt(dt), dt_s(ns_to_s(dt)) {}

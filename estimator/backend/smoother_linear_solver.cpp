@@ -8,11 +8,13 @@
 // (Schur complement), which is the exact marginal: the fixed-lag result equals a batch solve
 // of all the data, up to the lag.
 //
-// Layout: knot k's v_B at rows 6 (k - first_active) + 0..2, its w_B at + 3..5; after the knots,
-// once a gyro sample has come, the gyro bias (3 rows). Each leaving knot diffuses the bias by
-// its random walk (diffuse_block) over everything H holds, the window's own gyro data included:
-// the Ceres solver diffuses its marginalisation prior only. The two differ by the walk over one
-// window (1e-4 rad/s^2/sqrt(Hz) over 0.4 s: 6e-5 rad/s), far below the bias's own sigma.
+// Layout: knot k's v_B at rows 6 (k - first_active) + 0..2, its w_B at + 3..5; after the knots
+// the slow states in order of arrival: the gyro bias (3 rows) once a gyro sample has come, a
+// radar's Doppler scale kappa (1 row) once that radar's first velocity has. Each leaving knot
+// diffuses them by their random walks (diffuse_block) over everything H holds, the window's own
+// data included: the Ceres solver diffuses its marginalisation prior only. The two differ by the
+// walk over one window (gyro: 1e-4 rad/s^2/sqrt(Hz) over 0.4 s, 6e-5 rad/s), far below the
+// bias's own sigma.
 #include <ceres/ceres.h>
 
 #include "smoother_solver.h"
@@ -33,23 +35,42 @@ class LinearWindowSolver final : public WindowSolver {
     H_.resize(0, 0);
     b_.resize(0);
     nb_ = 0;
+    slow_.clear();
   }
 
  private:
   int lin_index(TimeNs knot, int spline, int comp) const {
     return static_cast<int>(kKnotDim * (knot - s_.knots.first_active) + 3 * spline + comp);
   }
-  void accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl, bool bias = false);
-  int bias_row() const { return static_cast<int>(H_.rows()) - nb_; }
-  void add_gyro_bias();
+  // A slow state: kGyroBias or a radar's index (its Doppler scale), and its place in the tail.
+  static constexpr int kGyroBias = -1;
+  struct Slow {
+    int id;
+    int offset;  // rows after the knots
+    int size;
+  };
+  void accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl, int slow_id = kNone);
+  int tail_row() const { return static_cast<int>(H_.rows()) - nb_; }
+  const Slow* find_slow(int id) const;
+  int slow_row(int id) const { return tail_row() + find_slow(id)->offset; }
+  // Appends the rows of a slow state at `value` with the prior N(value, sigma^2) (none for 0).
+  void add_slow(int id, int size, const double* value, double sigma);
+  static constexpr int kNone = -2;
 
   WindowState s_;
   Eigen::Matrix4d G2_;  // smoothness Gram matrix of one segment
   // 1/2 x^T H x - b^T x over the active knots.
   Eigen::MatrixXd H_;
   Eigen::VectorXd b_;
-  int nb_ = 0;  // rows of the gyro bias after the knots (0 or 3)
+  int nb_ = 0;  // rows of the slow states after the knots
+  std::vector<Slow> slow_;
 };
+
+auto LinearWindowSolver::find_slow(int id) const -> const Slow* {
+  for (const Slow& x : slow_)
+    if (x.id == id) return &x;
+  return nullptr;
+}
 
 // The new knot completes a segment: add its smoothness c (G_2 (x) I_3) on that segment's knots.
 void LinearWindowSolver::knot_added() {
@@ -60,7 +81,7 @@ void LinearWindowSolver::knot_added() {
   b_.conservativeResize(n + kKnotDim);
   b_.tail(kKnotDim).setZero();
   if (nb_ > 0) {
-    // The bias stays last: its rows and columns move past the new knot's.
+    // The slow states stay last: their rows and columns move past the new knot's.
     const int nk = n - nb_;
     H_.block(nk + kKnotDim, 0, nb_, nk) = H_.block(nk, 0, nb_, nk);
     H_.block(0, nk + kKnotDim, nk, nb_) = H_.block(0, nk, nk, nb_);
@@ -87,41 +108,46 @@ void LinearWindowSolver::add(Item&& item, TimeNs seg) {
   const SegmentTime st{ns_to_s(item.t + s_.clocks.offset_ns(item.clock) - seg * s_.knots.dt),
                        s_.knots.dt_s};
   if (item.kind == Kind::kRadar) {
-    std::unique_ptr<ceres::CostFunction> c(make_radar_velocity_cost(item.radar, item.L, st));
-    accumulate(*c, seg, {0, 0, 0, 0, 1, 1, 1, 1});
+    const int radar = item.radar.radar;
+    const bool scale = s_.scales.free(radar);
+    if (scale && !find_slow(radar))
+      add_slow(radar, 1, &s_.scales.scale(radar).kappa, s_.opt.doppler_scale_prior_sigma);
+    std::unique_ptr<ceres::CostFunction> c(make_radar_velocity_cost(item.radar, item.L, st, scale));
+    accumulate(*c, seg, {0, 0, 0, 0, 1, 1, 1, 1}, scale ? radar : kNone);
   } else if (item.kind == Kind::kAngular) {
     std::unique_ptr<ceres::CostFunction> c(make_angular_velocity_cost(item.angular, item.L, st));
     accumulate(*c, seg, {1, 1, 1, 1});
   } else if (item.kind == Kind::kGyro) {
-    if (nb_ == 0) add_gyro_bias();
+    if (!find_slow(kGyroBias)) {
+      s_.gyro.used = true;
+      add_slow(kGyroBias, 3, s_.gyro.data(), s_.opt.gyro_bias_prior_sigma);
+    }
     std::unique_ptr<ceres::CostFunction> c(make_gyro_cost(item.angular, item.L, st));
-    accumulate(*c, seg, {1, 1, 1, 1}, true);
+    accumulate(*c, seg, {1, 1, 1, 1}, kGyroBias);
   }
   // Doppler and flows never arrive here: they make the problem nonlinear (tightly_coupled).
 }
 
-// The bias's rows, with its prior N(b_0, sigma^2) around the current estimate (at the start, or
-// the one kept through a restart).
-void LinearWindowSolver::add_gyro_bias() {
+// At the start, or with the estimate kept through a restart as the prior's mean.
+void LinearWindowSolver::add_slow(int id, int size, const double* value, double sigma) {
   const int n = static_cast<int>(H_.rows());
-  nb_ = 3;
-  H_.conservativeResize(n + nb_, n + nb_);
-  H_.rightCols(nb_).setZero();
-  H_.bottomRows(nb_).setZero();
-  b_.conservativeResize(n + nb_);
-  b_.tail(nb_).setZero();
-  s_.gyro.used = true;
-  const double sig = s_.opt.gyro_bias_prior_sigma;
-  if (sig > 0.0) {
-    H_.bottomRightCorner(nb_, nb_).diagonal().setConstant(1.0 / (sig * sig));
-    b_.tail(nb_) = s_.gyro.b / (sig * sig);
+  H_.conservativeResize(n + size, n + size);
+  H_.rightCols(size).setZero();
+  H_.bottomRows(size).setZero();
+  b_.conservativeResize(n + size);
+  b_.tail(size).setZero();
+  slow_.push_back({id, nb_, size});
+  nb_ += size;
+  if (sigma > 0.0) {
+    H_.bottomRightCorner(size, size).diagonal().setConstant(1.0 / (sigma * sigma));
+    b_.tail(size) = Eigen::Map<const Eigen::VectorXd>(value, size) / (sigma * sigma);
   }
 }
 
-// H += J^T J, b -= J^T r0 for a cost evaluated at zero knots (and zero bias). `spl` gives for
-// each knot block whether it is v (0) or w (1); a trailing offset block is ignored (fixed here),
-// and with `bias` the block after it is the gyro bias.
-void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl, bool bias) {
+// H += J^T J, b -= J^T r0 for a cost evaluated at zero knots (and zero slow state). `spl` gives
+// for each knot block whether it is v (0) or w (1); a trailing offset block is ignored (fixed
+// here), and the block after it is slow state `slow_id` (kNone: no such block).
+void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl, int slow_id) {
   const int m = cost.num_residuals();
   const auto& sizes = cost.parameter_block_sizes();
   std::vector<std::vector<double>> values(sizes.size()), jac(sizes.size());
@@ -136,7 +162,9 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
   Eigen::VectorXd r0(m);
   cost.Evaluate(params.data(), r0.data(), jptr.data());
   const int nk = static_cast<int>(spl.size());
-  const int cols = 3 * nk + (bias ? 3 : 0);
+  const Slow* slow = slow_id == kNone ? nullptr : find_slow(slow_id);
+  const int ns = slow ? slow->size : 0;
+  const int cols = 3 * nk + ns;
   Eigen::MatrixXd J(m, cols);
   std::vector<int> idx(cols);
   for (int k = 0; k < nk; ++k) {
@@ -144,9 +172,9 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
     const TimeNs knot = seg + (k % kOrder);
     for (int i = 0; i < 3; ++i) idx[3 * k + i] = lin_index(knot, spl[k], i);
   }
-  if (bias) {
-    J.rightCols(3) = Eigen::Map<Eigen::Matrix<double, -1, 3, Eigen::RowMajor>>(jac[nk + 1].data(), m, 3);
-    for (int i = 0; i < 3; ++i) idx[3 * nk + i] = bias_row() + i;
+  if (slow) {
+    J.rightCols(ns) = Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(jac[nk + 1].data(), m, ns);
+    for (int i = 0; i < ns; ++i) idx[3 * nk + i] = tail_row() + slow->offset + i;
   }
   const Eigen::MatrixXd JtJ = J.transpose() * J;
   const Eigen::VectorXd Jtr = J.transpose() * r0;
@@ -157,7 +185,11 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
 }
 
 bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
-  factor->gyro_bias_row = nb_ > 0 ? bias_row() : -1;  // before compute: it borders its group
+  // Before compute: the slow states border their groups.
+  factor->gyro_bias_row = find_slow(kGyroBias) ? slow_row(kGyroBias) : -1;
+  factor->scale_row.clear();
+  for (const Slow& x : slow_)
+    if (x.id != kGyroBias) factor->scale_row[x.id] = tail_row() + x.offset;
   factor->compute(H_, s_.opt.observability_eps);
   factor->clock_index.clear();
   const Eigen::VectorXd x = factor->solve_columns(b_);
@@ -166,7 +198,14 @@ bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
     K.v[K.slot(k)] = x.segment<3>(kKnotDim * (k - K.first_active));
     K.w[K.slot(k)] = x.segment<3>(kKnotDim * (k - K.first_active) + 3);
   }
-  if (nb_ > 0) s_.gyro.b = x.tail<3>();
+  for (const Slow& x_s : slow_) {
+    const int row = tail_row() + x_s.offset;
+    if (x_s.id == kGyroBias) {
+      s_.gyro.b = x.segment<3>(row);
+    } else {
+      s_.scales.scale(x_s.id).kappa = x[row];
+    }
+  }
   return true;
 }
 
@@ -176,7 +215,11 @@ void LinearWindowSolver::marginalise_front() {
   Marginal m = marginalize(H_, b_, drop, s_.opt.observability_eps);
   H_ = std::move(m.H);
   b_ = std::move(m.b);
-  if (nb_ > 0) diffuse_block(&H_, &b_, bias_row(), nb_, gyro_bias_step_variance(s_.opt, s_.knots.dt_s));
+  for (const Slow& x : slow_) {
+    const double var = x.id == kGyroBias ? gyro_bias_step_variance(s_.opt, s_.knots.dt_s)
+                                         : doppler_scale_step_variance(s_.opt, s_.knots.dt_s);
+    if (var > 0.0) diffuse_block(&H_, &b_, tail_row() + x.offset, x.size, var);
+  }
 }
 
 }  // namespace

@@ -54,7 +54,7 @@ void evaluate(const Term& t, const std::unordered_map<const double*, int>& index
     auto f = index.find(t.blocks[k]);
     if (f != index.end()) {
       for (int i = 0; i < sizes[k]; ++i) out->idx[col + i] = f->second + i;
-    } else if (sizes[k] == 1 && !clocks.is_constant(t.blocks[k])) {
+    } else if (t.blocks[k] == t.depth) {
       out->local_block = t.blocks[k];
       out->local_col = static_cast<int>(col);
     }
@@ -268,7 +268,7 @@ void marginalise_knot(const std::vector<Term>& terms, TimeNs s, double* v, doubl
     for (std::size_t k = 0; k < t->blocks.size(); ++k) {
       double* p = t->blocks[k];
       if (index.count(p) || clocks.is_constant(p)) continue;
-      if (sizes[k] == 1 && !clocks.is_clock(p)) continue;  // inverse depth: eliminated in linearise()
+      if (p == t->depth) continue;  // eliminated in linearise()
       index[p] = n;
       kept.push_back(p);
       kept_size.push_back(sizes[k]);

@@ -32,6 +32,7 @@ struct Term {
   std::vector<double*> blocks;
   TimeNs segment = -1;   // segment whose first knot it touches; -1: the marginalisation prior
   bool* dead = nullptr;  // its measurement's flag: set once the term is marginalised
+  const double* depth = nullptr;  // its patch's inverse depth (eliminated locally), if any
 };
 
 // The marginalisation prior r = A x + c over `blocks` (knots and offsets).
@@ -48,8 +49,8 @@ void sqrt_information(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, double
                       Eigen::MatrixXd* A, Eigen::VectorXd* c);
 
 // Gauss-Newton linearisation of `terms` at the current values over the blocks in `index`
-// (offset of each block in the n variables). Scalar blocks not in `index` that `clocks` does
-// not hold constant are patch inverse depths: eliminated on the fly.
+// (offset of each block in the n variables). A term's inverse depth (Term::depth, not in
+// `index`) is eliminated on the fly.
 void linearise(const std::vector<const Term*>& terms,
                const std::unordered_map<const double*, int>& index, int n, const ClockSet& clocks,
                const ceres::LossFunction* loss, Eigen::MatrixXd* H, Eigen::VectorXd* g);

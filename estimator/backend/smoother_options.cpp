@@ -45,6 +45,13 @@ const io::Fields<SmootherOptions>& SmootherOptions::fields() {
       .value("max_sigma_linear", &S::max_sigma_linear, "m/s", "the same for v_B", ge(0))
       .value("gyro_bias_prior_sigma", &S::gyro_bias_prior_sigma, "rad/s", "prior on the gyro bias at its first sample; 0: none", ge(0))
       .value("gyro_bias_random_walk", &S::gyro_bias_random_walk, "rad/s^2/sqrt(Hz)", "the gyro bias's drift", ge(0))
+      .value("estimate_doppler_scales", &S::estimate_doppler_scales, "", "estimate each radar's Doppler scale error")
+      .value("doppler_scale_reference", &S::doppler_scale_reference, "", "radar whose scale is held at 0; -1: none", ge(-1))
+      .value("doppler_scale_prior_sigma", &S::doppler_scale_prior_sigma, "", "prior on each scale error around 0; 0: none", ge(0))
+      .value("doppler_scale_random_walk", &S::doppler_scale_random_walk, "1/sqrt(s)", "the scales' drift; 0: constants", ge(0))
+      .rule("estimate_doppler_scales",
+            [](const S& o) { return !o.estimate_doppler_scales || o.weights == SmootherWeights::kCovariance; },
+            "needs weights: covariance (the scale's prior is in absolute units)")
       .rule("max_gap_ns", [](const S& o) { return o.max_gap_ns > 2 * o.knot_spacing_ns; },
             "must exceed two knot spacings");
   return f;

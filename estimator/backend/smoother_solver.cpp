@@ -61,13 +61,15 @@ void gather(const Eigen::MatrixXd& H, const std::vector<int>& g, Eigen::MatrixXd
 void WindowFactor::refactor(const Eigen::MatrixXd& H, double eps) {
   factors.resize(groups.size());
   borders.assign(groups.size(), Border());
+  const std::vector<char> slow = slow_mask();
   for (std::size_t k = 0; k < groups.size(); ++k) {
     const std::vector<int>& g = groups[k];
     Border& bd = borders[k];
-    if (gyro_bias_row >= 0) {
-      for (int i : g) (i >= gyro_bias_row && i < gyro_bias_row + 3 ? bd.edge : bd.core).push_back(i);
+    if (!slow.empty()) {
+      for (int i : g) (slow[i] ? bd.edge : bd.core).push_back(i);
     }
-    if (bd.edge.size() == 3 && bd.core.size() >= 16) {
+    const int ne = static_cast<int>(bd.edge.size());
+    if (ne > 0 && bd.core.size() >= 16 && bd.core.size() >= 4 * bd.edge.size()) {
       gather(H, bd.core, &gathered_);
       factors[k].compute(gathered_, eps);
       if (factors[k].full_rank()) {
@@ -79,7 +81,7 @@ void WindowFactor::refactor(const Eigen::MatrixXd& H, double eps) {
         const Eigen::VectorXd d = H(bd.edge, bd.edge).diagonal();
         Eigen::LLT<Eigen::MatrixXd> llt(S);
         bool ok = llt.info() == Eigen::Success && d.minCoeff() > 0.0;
-        for (int i = 0; ok && i < 3; ++i) ok = llt.matrixLLT()(i, i) * llt.matrixLLT()(i, i) / d[i] > eps;
+        for (int i = 0; ok && i < ne; ++i) ok = llt.matrixLLT()(i, i) * llt.matrixLLT()(i, i) / d[i] > eps;
         if (ok) {
           bd.S_L = llt.matrixL();
           bd.on = true;
@@ -164,6 +166,28 @@ Vec3 WindowFactor::gyro_bias_sigma() const {
   for (int c = 0; c < 3; ++c)
     if (determined(E.col(c))) out[c] = std::sqrt(std::max(0.0, C(c, c)));
   return out;
+}
+
+std::vector<char> WindowFactor::slow_mask() const {
+  if (gyro_bias_row < 0 && scale_row.empty()) return {};
+  std::vector<char> m(n, 0);
+  if (gyro_bias_row >= 0)
+    for (int c = 0; c < 3; ++c) m[gyro_bias_row + c] = 1;
+  for (const auto& [radar, row] : scale_row) m[row] = 1;
+  return m;
+}
+
+double WindowFactor::doppler_scale_sigma(int radar) const {
+  auto f = scale_row.find(radar);
+  if (f == scale_row.end()) return nan();
+  Eigen::MatrixXd e = Eigen::MatrixXd::Zero(n, 1);
+  e(f->second, 0) = 1.0;
+  if (!determined(e.col(0))) return nan();
+  return std::sqrt(std::max(0.0, quadratic_form(e)(0, 0)));
+}
+
+double doppler_scale_step_variance(const SmootherOptions& opt, double dt_s) {
+  return opt.doppler_scale_random_walk * opt.doppler_scale_random_walk * dt_s;
 }
 
 double gyro_bias_step_variance(const SmootherOptions& opt, double dt_s) {

@@ -33,7 +33,7 @@ namespace twist::est::detail {
 // one (an eigen-decomposition of a rank-deficient 120 x 120 window was a third of a nuScenes
 // radar-only run) and let an unobserved component leave the others untouched.
 //
-// The gyro bias couples every w knot: with it the group's band is gone, and a dense factor of a
+// The gyro bias couples every w knot (a Doppler scale every v knot): with it the group's band is gone, and a dense factor of a
 // 123-coordinate window cost 18 times the banded one (a third of a run with a gyro). So a group
 // that holds the bias is factored around it, H = [K B; B^T C] with K the knots (banded):
 //   S = C - B^T K^-1 B,   H^-1 [f; g] = [K^-1 (f - B y); y],  y = S^-1 (g - B^T K^-1 f),
@@ -45,11 +45,12 @@ struct WindowFactor {
   int n = 0;
   std::map<int, int> clock_index;  // clock id -> its row, for the offsets estimated
   int gyro_bias_row = -1;          // first of the gyro bias's 3 rows; -1: not in the window
-                                   //   (set it before compute: it borders the group)
+  std::map<int, int> scale_row;    // radar -> the row of its Doppler scale (kappa)
+                                   //   (set both before compute: they border the group)
   Eigen::MatrixXd gathered_;       // refactor()'s copy of a group's block, kept for its storage
   struct Border {
     bool on = false;
-    std::vector<int> core, edge;   // the group's knot rows (its order) and the bias rows
+    std::vector<int> core, edge;   // the group's knot rows (its order) and the slow states' rows
     Eigen::MatrixXd KinvB;         // K^-1 B
     Eigen::MatrixXd S_L;           // lower Cholesky factor of S
   };
@@ -65,6 +66,10 @@ struct WindowFactor {
   double offset_sigma_ns(int clock_id) const;
   // 1-sigma of each gyro bias component; NaN when it is not in the factor or unobserved.
   Vec3 gyro_bias_sigma() const;
+  // 1-sigma of radar's kappa; NaN when it is not in the factor or unobserved.
+  double doppler_scale_sigma(int radar) const;
+  // Rows of the slow states (gyro bias, scales): the border of a group.
+  std::vector<char> slow_mask() const;
 };
 
 // What the solvers share with the smoother (owned by it; the references outlive the solver).
@@ -74,6 +79,7 @@ struct WindowState {
   ClockSet& clocks;
   Knots& knots;
   GyroBias& gyro;
+  DopplerScales& scales;
 };
 
 // Smoothness information weight c = 1 / (q^2 dt^3) of one spline (0: no prior).
@@ -81,6 +87,8 @@ double smoothness_weight(const SmootherOptions& opt, double dt_s, bool angular);
 
 // Variance the gyro bias gains while one knot leaves the window: q_b^2 dt.
 double gyro_bias_step_variance(const SmootherOptions& opt, double dt_s);
+// The same for a Doppler scale's kappa.
+double doppler_scale_step_variance(const SmootherOptions& opt, double dt_s);
 
 struct SolveMode {
   bool flush = false;         // end of data: nothing may be held back

@@ -24,6 +24,12 @@
 // information form (diffuse_block). The data observe it where something else measures w_B (the
 // camera, or radars through their lever arms).
 //
+// Doppler scales. With estimate_doppler_scales each radar but the reference one has a scale
+// state kappa = 1 / (1 + s) in its velocity (or Doppler) residuals, r = L (kappa v_S^ - ...)
+// (both stay affine in the states, so the linear solver stays exact), with the prior
+// N(1, doppler_scale_prior_sigma^2) and the walk like the bias's. Two radars that see the same
+// v_B observe the ratio of their scales; a lever arm in rotation observes each absolutely.
+//
 // Streaming: add measurements (in time order per stream; anything older than the window is
 // refused), call update() when update_due(), take_output() for samples at the output rate once
 // they leave the window (fixed-lag smoothed), twist_at() for any time up to the newest data.
@@ -95,11 +101,18 @@ struct SmootherOptions {
                                          //   alone leaves w_B and the bias unobserved
   double gyro_bias_random_walk = 1e-4;   // rad/s^2/sqrt(Hz), the bias's drift between windows
                                          //   (the pipeline takes the IMU calibration's, if stated)
+  bool estimate_doppler_scales = false;  // estimate each radar's Doppler scale error: relative
+                                         //   to the reference radar from any second radar;
+                                         //   absolute from lever arms in rotation
+  int doppler_scale_reference = 0;       // radar whose Doppler is the speed standard (scale held
+                                         //   at 0); -1: none, every scale free within its prior
+  double doppler_scale_prior_sigma = 0.02;   // prior on each scale error around 0 (2%); 0: none
+  double doppler_scale_random_walk = 0.0;    // 1/sqrt(s), the scales' drift; 0: constants
 
   // True when the problem is linear in the knots (direct solve, exact marginalisation).
   bool linear() const {
     return !estimate_time_offsets && !estimate_radar_time_offsets && !tightly_coupled &&
-           loss == SmootherLoss::kNone;
+           loss == SmootherLoss::kNone;  // the Doppler scales keep it linear (kappa form)
   }
   static const io::Fields<SmootherOptions>& fields();  // YAML keys, units, comments, checks
   // Reads the keys present over the defaults; InputError "file:line: smoother.key: problem".
@@ -190,6 +203,11 @@ class FixedLagSmoother {
   // (then it is the prior's value, not an estimate).
   Vec3 gyro_bias() const;
   Vec3 gyro_bias_sigma() const;
+  // Radar `radar`'s Doppler scale error s (its Doppler reads (1 + s) times the range rate) and
+  // its 1-sigma, from the last solve; NaN when not estimated, and s NaN while its sigma is not
+  // below half the prior's. The reference radar's is 0 with sigma 0 (held).
+  double doppler_scale(int radar) const;
+  double doppler_scale_sigma(int radar) const;
 
   const SmootherOptions& options() const;
   const SmootherStats& stats() const;
