@@ -158,6 +158,16 @@ void EstimatorSummary::print(std::ostream& os) const {
     os << "  radar " << y.radar << ": mount yaw error found " << std::setprecision(3) << y.yaw * 180.0 / M_PI
        << " deg +- " << y.sigma * 180.0 / M_PI << " deg (" << (y.applied ? "applied" : "not determined well enough to apply")
        << ")\n";
+  for (const auto& d : doppler_scales) {
+    os << "  radar " << d.radar << ": Doppler scale error ";
+    if (d.sigma == 0.0) {
+      os << "0 (the reference)\n";
+    } else if (std::isfinite(d.scale)) {
+      os << "found " << std::setprecision(3) << 100.0 * d.scale << " % +- " << 100.0 * d.sigma << " %\n";
+    } else {
+      os << "not observed (sigma " << std::setprecision(3) << 100.0 * d.sigma << " %, the prior's)\n";
+    }
+  }
   for (const auto& o : time_offsets)
     os << "  " << o.sensor << ": clock offset estimated " << std::setprecision(4) << 1e-6 * o.offset_ns << " ms +- "
        << 1e-6 * o.sigma_ns << " ms\n";

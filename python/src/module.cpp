@@ -253,7 +253,7 @@ pyb::dict summary_dict(const est::EstimatorSummary& s) {
   d["gyro_saturated"] = s.gyro_saturated;
   d["gyro_bias"] = pyb::make_tuple(s.gyro_bias.x(), s.gyro_bias.y(), s.gyro_bias.z());
   d["gyro_bias_sigma"] = pyb::make_tuple(s.gyro_bias_sigma.x(), s.gyro_bias_sigma.y(), s.gyro_bias_sigma.z());
-  pyb::list noise, offsets, yaws;
+  pyb::list noise, offsets, yaws, scales;
   for (const auto& n : s.doppler_noise) noise.append(pyb::dict(pyb::arg("radar") = n.radar, pyb::arg("doppler") = n.doppler, pyb::arg("scans") = n.scans));
   for (const auto& o : s.time_offsets)
     offsets.append(pyb::dict(pyb::arg("sensor") = o.sensor, pyb::arg("offset_ns") = o.offset_ns, pyb::arg("sigma_ns") = o.sigma_ns));
@@ -263,6 +263,9 @@ pyb::dict summary_dict(const est::EstimatorSummary& s) {
   d["doppler_noise"] = noise;
   d["time_offsets"] = offsets;
   d["mount_yaw"] = yaws;
+  for (const auto& c : s.doppler_scales)
+    scales.append(pyb::dict(pyb::arg("radar") = c.radar, pyb::arg("scale") = c.scale, pyb::arg("sigma") = c.sigma));
+  d["doppler_scales"] = scales;
   d["twist_samples"] = s.twist_samples;
   const auto& m = s.smoother;
   d["smoother"] = pyb::dict(pyb::arg("updates") = m.updates, pyb::arg("radar_velocities") = m.radar_velocities,

@@ -126,6 +126,12 @@ struct EstimatorSummary {
     double offset_ns = 0, sigma_ns = 0;  // the smoother's estimate and its 1-sigma
   };
   std::vector<FoundOffset> time_offsets;        // clock offsets the smoother estimated
+  struct FoundScale {
+    std::string radar;
+    double scale = 0, sigma = 0;  // its Doppler reads (1 + scale) x the range rate; NaN scale:
+                                  //   not observed; sigma 0: the reference (held at 0)
+  };
+  std::vector<FoundScale> doppler_scales;       // smoother.estimate_doppler_scales: per radar
   struct FoundYaw {
     std::string radar;
     double yaw = 0;      // rad: the mount's yaw error found (true = stated * Rz(yaw)); NaN: none
