@@ -974,3 +974,88 @@ TEST(SimRadar, RealisticPresetHasTheArtefactsAndNoneHasNone) {
   EXPECT_EQ(p.multipath_groups, 3);
   EXPECT_EQ(error_of("doppler_max: -1\n"), "radar.yaml:1: doppler_max: must be >= 0, read -1");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Doppler scale and bias (issue 20)
+
+TEST(SimRadar, DopplerScaleAndBiasApplyToRealEchoesNotToClutterOrTruth) {
+  Scene s(kRoom);
+  const int rig = s.body("rig");
+  const Pose T_W_S = make_pose(Vec3(0.1, -0.05, 0.3), Vec3(1.0, 2.0, 0.5));
+  const Vec3 v_S(3.0, -1.0, 0.5), w_S(0.2, -0.4, 1.1);
+  RadarSimOptions o = exact_options(3000);
+  o.multipath_groups = 1;  // every wall a mirror: ghosts too
+  o.clutter_rate = 30;
+  RadarSimOptions e = o;
+  e.doppler_scale = 0.01;
+  e.doppler_bias = 0.02;
+  // Same seed: the same rays, ghosts and false alarms, with and without the error.
+  RadarSimulator exact(o), scaled(e);
+  for (int k = 0; k < 3; ++k) {
+    const SimulatedScan a = exact.scan_detailed(s.m, s.d, k, T_W_S, v_S, w_S, rig);
+    const SimulatedScan b = scaled.scan_detailed(s.m, s.d, k, T_W_S, v_S, w_S, rig);
+    ASSERT_EQ(a.scan.size(), b.scan.size());
+    int real = 0, ghosts = 0, clutter = 0;
+    for (std::size_t i = 0; i < b.scan.size(); ++i) {
+      const RadarDetectionTruth& t = b.truth[i];
+      EXPECT_EQ(b.scan.points[i], a.scan.points[i]);
+      EXPECT_EQ(t.doppler, a.truth[i].doppler);  // the truth is the true range rate
+      if (t.geom < 0) {
+        EXPECT_EQ(b.scan.doppler[i], t.doppler) << "a false alarm's Doppler is not scaled";
+        EXPECT_EQ(b.scan.doppler[i], a.scan.doppler[i]);
+        ++clutter;
+        continue;
+      }
+      EXPECT_NEAR(b.scan.doppler[i], 1.01 * t.doppler + 0.02, 1e-12);
+      if (t.ghost) {
+        ++ghosts;
+      } else {
+        EXPECT_NEAR(t.doppler, -b.scan.points[i].normalized().dot(v_S), 1e-9);
+        ++real;
+      }
+    }
+    EXPECT_GT(real, 2500);
+    EXPECT_GT(ghosts, 1000);
+    EXPECT_GT(clutter, 5);
+  }
+
+  // With resolution cells and folding: cells of the measured Doppler merge, and the report is
+  // the fold of the measured merged Doppler (the truth stays the true mean range rate).
+  RadarSimOptions m = e;
+  m.clutter_rate = 0;
+  m.range_resolution = 0.5;
+  m.azimuth_resolution_deg = 2.0;
+  m.elevation_resolution_deg = 2.0;
+  m.doppler_resolution = 0.2;
+  m.doppler_max = 2.0;
+  RadarSimulator merging(m);
+  const SimulatedScan c = merging.scan_detailed(s.m, s.d, 0, T_W_S, v_S, w_S, rig);
+  ASSERT_GT(c.merged, 100);
+  int folded = 0;
+  for (std::size_t i = 0; i < c.scan.size(); ++i) {
+    const double measured = 1.01 * c.truth[i].doppler + 0.02;
+    EXPECT_NEAR(c.scan.doppler[i], radar_fold_doppler(measured, 2.0), 1e-9);
+    folded += std::abs(measured) >= 2.0;
+  }
+  EXPECT_GT(folded, 10);
+}
+
+TEST(SimRadar, DopplerScaleAndBiasOptions) {
+  for (const RadarSimOptions& p : {RadarSimOptions{}, RadarSimOptions::none(), RadarSimOptions::realistic()}) {
+    EXPECT_EQ(p.doppler_scale, 0.0);
+    EXPECT_EQ(p.doppler_bias, 0.0);
+    EXPECT_EQ(radar_measured_doppler(p, -1.25), -1.25);
+  }
+  const RadarSimOptions r = RadarSimOptions::from_yaml(
+      YAML::Load("preset: realistic\ndoppler_scale: 0.01\ndoppler_bias: -0.02\n"));
+  EXPECT_EQ(r.doppler_scale, 0.01);
+  EXPECT_EQ(r.doppler_bias, -0.02);
+  EXPECT_EQ(r.max_detections, 800);  // the rest is the preset's
+  EXPECT_NEAR(radar_measured_doppler(r, 2.0), 1.01 * 2.0 - 0.02, 1e-15);
+  const RadarSimOptions back = RadarSimOptions::from_yaml(YAML::Load(r.to_yaml()));
+  EXPECT_EQ(back.doppler_scale, 0.01);
+  EXPECT_EQ(back.doppler_bias, -0.02);
+  EXPECT_EQ(back.to_yaml(), r.to_yaml());
+  EXPECT_EQ(error_of("doppler_scale: -1\n"), "radar.yaml:1: doppler_scale: must be > -1, read -1");
+  EXPECT_EQ(error_of("doppler_bias: .nan\n"), "radar.yaml:1: doppler_bias: must be finite, read .nan");
+}

@@ -219,7 +219,7 @@ bool report(const RadarSimOptions& opt, RayDetection& o) {
   o.r = tr.range + o.nr;
   o.az = tr.azimuth + o.naz;
   o.el = opt.dims == 2 ? 0.0 : tr.elevation + o.nel;
-  o.doppler = radar_fold_doppler(tr.doppler + o.nd, opt.doppler_max);
+  o.doppler = radar_fold_doppler(radar_measured_doppler(opt, tr.doppler) + o.nd, opt.doppler_max);
   o.snr_db = tr.snr_db + o.nsnr;
   return std::abs(o.az) <= A && std::abs(o.el) <= E && o.r >= opt.min_range &&
          o.r <= opt.max_range;
@@ -295,6 +295,13 @@ double radar_rcs_db(const RadarSimOptions& o, const mjModel* m, int g) {
   for (const RadarRcsRule& rule : o.rcs)
     if (starts(name, rule.prefix) || starts(mat_name, rule.prefix)) return rule.db;
   return 0.0;
+}
+
+double radar_measured_doppler(const RadarSimOptions& o, double d) {
+  // Both 0: d itself (not 1.0 * d + 0.0, which turns -0 into +0), so that sequences without a
+  // Doppler error keep their bytes.
+  if (o.doppler_scale == 0.0 && o.doppler_bias == 0.0) return d;
+  return (1.0 + o.doppler_scale) * d + o.doppler_bias;
 }
 
 double radar_fold_doppler(double d, double v_max) {
@@ -498,13 +505,15 @@ std::vector<RayDetection> detect(const mjModel* m, const RadarSimOptions& opt, c
 // Resolution cells: the detections of each cell as one, in the order of their first member.
 // Position and Doppler are the SNR-weighted (linear power) means of the noise-free values, the
 // Doppler taken around the strongest's modulo 2 doppler_max (the radar sees the folded value);
-// geom, SNR and noise are the strongest's.
+// geom, SNR and noise are the strongest's. Cells and the Doppler mean are those of the measured
+// (scaled and biased) Doppler, which is what the radar resolves; the merged truth is its true
+// value, so that the report's measured Doppler is the mean the radar formed.
 std::vector<RayDetection> merge_cells(const RadarSimOptions& opt,
                                       const std::vector<RayDetection*>& cand) {
   std::vector<std::pair<RadarCell, std::size_t>> key(cand.size());
   for (std::size_t j = 0; j < cand.size(); ++j) {
     const RadarDetectionTruth& t = cand[j]->truth;
-    key[j] = {radar_cell(opt, t.range, t.azimuth, t.elevation, t.doppler), j};
+    key[j] = {radar_cell(opt, t.range, t.azimuth, t.elevation, radar_measured_doppler(opt, t.doppler)), j};
   }
   std::stable_sort(key.begin(), key.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -527,12 +536,14 @@ std::vector<RayDetection> merge_cells(const RadarSimOptions& opt,
       r += w * t.range;
       az += w * t.azimuth;
       el += w * t.elevation;
-      dd += w * radar_fold_doppler(t.doppler - ts.doppler, opt.doppler_max);
+      dd += w * radar_fold_doppler(radar_measured_doppler(opt, t.doppler) - radar_measured_doppler(opt, ts.doppler),
+                                   opt.doppler_max);
     }
     out.truth.range = r / sw;
     out.truth.azimuth = az / sw;
     out.truth.elevation = el / sw;
-    out.truth.doppler = ts.doppler + dd / sw;
+    // dd is measured: back to a true range rate (the bias cancels in the differences).
+    out.truth.doppler = ts.doppler + dd / sw / (1.0 + opt.doppler_scale);
     out.truth.merged = static_cast<int>(b - a);
     cells.emplace_back(first, out);
     a = b;

@@ -59,6 +59,8 @@ RadarSimOptions RadarSimOptions::none() {
   o.elevation_resolution_deg = 0;
   o.doppler_resolution = 0;
   o.doppler_max = 0;
+  o.doppler_scale = 0;
+  o.doppler_bias = 0;
   return o;
 }
 
@@ -95,6 +97,10 @@ RadarSimOptions RadarSimOptions::realistic() {
   // repetition of 40 us is unambiguous over +-lambda / (4 T_r) = +-24.5 m/s: fold at 25 m/s,
   // a radar whose de-aliasing failed (or that reports a single ramp's Doppler).
   o.doppler_max = 25.0;
+  // No Doppler scale or bias: the datasheet gives none, and the presets keep existing
+  // sequences as they were; a test of their estimation sets them.
+  o.doppler_scale = 0.0;
+  o.doppler_bias = 0.0;
   return o;
 }
 
@@ -140,6 +146,8 @@ const io::Fields<RadarSimOptions>& RadarSimOptions::fields() {
       .value("elevation_resolution_deg", &S::elevation_resolution_deg, "deg", "resolution cell in elevation; 0: not split", io::ge(0))
       .value("doppler_resolution", &S::doppler_resolution, "m/s", "resolution cell in (folded) Doppler; 0: not split", io::ge(0))
       .value("doppler_max", &S::doppler_max, "m/s", "Doppler folded into [-this, this); 0: unambiguous", io::ge(0))
+      .value("doppler_scale", &S::doppler_scale, "", "real echoes report (1 + this) d + doppler_bias (frequency reference error); 0: none", io::gt(-1))
+      .value("doppler_bias", &S::doppler_bias, "m/s", "constant Doppler offset of real echoes; 0: none", io::finite())
       .value("max_detections", &S::max_detections, "", "cap per scan (real and clutter); 0: no cap", io::ge(0))
       .value("cap_strongest", &S::cap_strongest, "", "true: keep the highest SNR; false: a random subset")
       .value("threads", &S::threads, "", "ray-casting threads (0: all cores); the result is the same", io::in(0, 256))

@@ -11,6 +11,7 @@
 // Radar artefacts (issue 17), each off in none(): a per-geom RCS offset on the SNR; multipath
 // ghosts (the mirror image of what a specular bounce off a mirror geom reaches); merging of
 // detections that share a resolution cell; Doppler folded into [-doppler_max, doppler_max).
+// A Doppler scale error and bias (issue 20), 0 in both presets.
 // Several radars on one rig are several RadarSimulator objects (each its own options, index
 // and seed).
 #pragma once
@@ -91,20 +92,29 @@ struct RadarSimOptions {
   // (modulo 2 doppler_max); the truth stays unfolded. 0: unambiguous.
   double doppler_max = 0.0;        // m/s
 
+  // Doppler calibration error: every real echo (direct and ghost) reports
+  // (1 + doppler_scale) d + doppler_bias of its true range rate d, before noise, merging and
+  // folding; false alarms and the truth stay as they are. A scale is what an error of the
+  // frequency reference (carrier, chirp slope or sampling clock) does: the Doppler shift is
+  // converted with the nominal wavelength and chirp timing, so every range rate is off alike.
+  double doppler_scale = 0.0;      // dimensionless; 0.01: 1 % too fast; 0: none
+  double doppler_bias = 0.0;       // m/s; a constant offset (uncompensated phase drift between chirps)
+
   int max_detections = 0;          // cap per scan (real and clutter); 0: no cap
   bool cap_strongest = false;      // true: keep the highest SNR; false: a uniform random subset
 
   int threads = 1;                 // ray-casting threads (0: all cores); result is the same
   std::uint64_t seed = 1;          // the whole output is a function of (seed, scan number, scene)
 
-  // No noise, no clutter, P_d = 1, no cap, no RCS, ghosts, merging or folding: the geometry and
-  // Doppler are exact.
+  // No noise, no clutter, P_d = 1, no cap, no RCS, ghosts, merging, folding or Doppler scale
+  // and bias: the geometry and Doppler are exact.
   static RadarSimOptions none();
   // After a Continental ARS548 (datasheet figures, rounded): +-60 deg azimuth, +-15 deg
   // elevation, 0.2-300 m, sigma range 0.15 m, azimuth 0.3 deg, elevation 0.5 deg, Doppler
   // 0.05 m/s, P_d up to 0.95, 20 false alarms per scan, at most 800 detections; RCS by
   // material, every surface a mirror with 12 dB loss, cells of 0.22 m x 1.2 deg x 2.3 deg x
-  // 0.1 m/s, Doppler folded at 25 m/s (sources in radar_sim_options.cpp).
+  // 0.1 m/s, Doppler folded at 25 m/s (sources in radar_sim_options.cpp); no Doppler scale or
+  // bias (a calibrated radar; set them to test their estimation).
   static RadarSimOptions realistic();
 
   static const io::Fields<RadarSimOptions>& fields();  // YAML keys, units, comments, checks
@@ -131,6 +141,9 @@ double radar_detection_probability(const RadarSimOptions& o, double snr_db);
 
 // The RCS offset (dB) of geom g under o.rcs.
 double radar_rcs_db(const RadarSimOptions& o, const mjModel* m, int g);
+// The Doppler the radar measures for a real echo of true range rate d (before noise and
+// folding): (1 + doppler_scale) d + doppler_bias; exactly d when both are 0.
+double radar_measured_doppler(const RadarSimOptions& o, double d);
 // d folded into [-v_max, v_max) (unchanged for v_max <= 0).
 double radar_fold_doppler(double d, double v_max);
 // The resolution cell of a (range, azimuth, elevation, folded Doppler); equal cells merge.
@@ -162,7 +175,7 @@ struct RadarDetectionTruth {
   double range = 0;        // m
   double azimuth = 0;      // rad
   double elevation = 0;    // rad (of the ray, also in 2-D mode)
-  double doppler = 0;      // m/s, unfolded
+  double doppler = 0;      // m/s, true range rate: unfolded, without doppler_scale / doppler_bias
   double cos_incidence = 1;// |n^T ray|
   double snr_db = 0;       // model SNR before fluctuation (with RCS and multipath loss)
 };
