@@ -18,6 +18,7 @@
 #include "twist/io/events.h"
 #include "twist/io/options.h"
 #include "twist/io/sequence.h"
+#include "twist/random.h"
 #include "twist/sim/imu.h"
 #include "twist/sim/renderer.h"
 #include "twist/wall_clock.h"
@@ -150,6 +151,38 @@ sim::RadarSimOptions radar_options(const GenOptions& o) {
   return r;
 }
 
+std::vector<GenRadar> radar_mounts(const GenOptions& o) {
+  if (!o.radars.empty()) return o.radars;
+  GenRadar r;
+  r.name = "front";
+  r.T_B_S = sim::WorldOptions::default_radar().T_B_S;
+  return {r};
+}
+
+sim::RadarSimOptions radar_options(const GenOptions& o, int i) {
+  const std::vector<GenRadar> mounts = radar_mounts(o);
+  if (i < 0 || i >= static_cast<int>(mounts.size()))
+    throw std::out_of_range("radar_options: no radar " + std::to_string(i) + " (" + std::to_string(mounts.size()) + ")");
+  sim::RadarSimOptions r = radar_options(o);
+  r.index = i;
+  // Radar 0 keeps the sequence's seed (one radar gives what it gave before); the others draw
+  // their own rays and noise, or two radars with one field of view would share their errors.
+  if (i > 0) r.seed = splitmix64(o.seed ^ splitmix64(static_cast<std::uint64_t>(i)));
+  r.doppler_scale += mounts[static_cast<std::size_t>(i)].doppler_scale;
+  r.doppler_bias += mounts[static_cast<std::size_t>(i)].doppler_bias;
+  return r;
+}
+
+std::string radars_problem(const GenOptions& o) {
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < o.radars.size(); ++i) {
+    const std::string at = "radars[" + std::to_string(i) + "].name";
+    if (o.radars[i].name.empty()) return at + ": a radar needs a name";
+    if (!names.insert(o.radars[i].name).second) return at + ": duplicate radar name '" + o.radars[i].name + "'";
+  }
+  return "";
+}
+
 sim::ImuOptions imu_options(const GenOptions& o) {
   sim::ImuOptions i = given_or_preset(o.imu_model, o.noise);
   i.enabled = o.imu;
@@ -196,17 +229,15 @@ struct SequenceFiles {
     sum.imu_samples += m.size();
   }
   void finish(const GenOptions& o, const fs::path& tmp, const fs::path& out_dir, const std::optional<CameraCalibration>& camera,
-              const std::optional<RadarCalibration>& radar, const sim::ImuOptions& imu_opt, std::size_t imu_samples) {
+              const std::vector<RadarCalibration>& radars, const sim::ImuOptions& imu_opt, std::size_t imu_samples) {
     SequenceInfo info;
     info.duration_ns = o.duration_ns;
     info.seed = o.seed;
     info.scene = o.scene;
     info.profile = o.profile;
     info.camera = camera;
-    if (radar) {
-      info.radars.push_back(*radar);
-      scans->close();
-    }
+    info.radars = radars;
+    if (scans) scans->close();
     if (imus && imu_samples > 0) {
       info.imu = imu_opt.calibration();
       imus->close();
@@ -227,6 +258,17 @@ struct SequenceFiles {
 
 
 }  // namespace
+
+const io::Fields<GenRadar>& GenRadar::fields() {
+  using R = GenRadar;
+  static const io::Fields<R> f = io::Fields<R>()
+      .value("name", &R::name, "", "name in sequence.yaml (unique)")
+      .rule("name", [](const R& r) { return !r.name.empty(); }, "a radar needs a name")
+      .section("T_B_S", &R::T_B_S, io::pose_fields(), "mount: radar frame in B")
+      .value("doppler_scale", &R::doppler_scale, "", "added to radar_sim.doppler_scale (not in sequence.yaml)", io::gt(-1))
+      .value("doppler_bias", &R::doppler_bias, "m/s", "added to radar_sim.doppler_bias (not in sequence.yaml)", io::finite());
+  return f;
+}
 
 const io::Fields<GenOptions>& GenOptions::fields() {
   using S = GenOptions;
@@ -252,7 +294,10 @@ const io::Fields<GenOptions>& GenOptions::fields() {
       .optional_section("radar_sim", &S::radar_sim, sim::RadarSimOptions::fields(), &radar_options,
                         "radar ray casting (replaces the noise preset)")
       .optional_section("imu_model", &S::imu_model, sim::ImuOptions::fields(), &imu_options,
-                        "IMU noise model (replaces the noise preset)");
+                        "IMU noise model (replaces the noise preset)")
+      .list<GenRadar>("radars", &S::radars, GenRadar::fields(), [] { return GenRadar{}; },
+                      "radars {name, T_B_S, doppler_scale, doppler_bias}; empty: one radar 'front' at B")
+      .rule("radars", [](const S& o) { return radars_problem(o).empty(); }, "radar names must be unique");
   return f;
 }
 
@@ -275,6 +320,10 @@ void GenSummary::print(std::ostream& os) const {
      << ")";
   if (render_s > 0) os << "; " << std::setprecision(4) << frames / std::max(render_s, 1e-9) << " frames/s rendered";
   os << "\n";
+  for (std::size_t i = 0; i < radars.size(); ++i)
+    os << "  radar " << i << " '" << radars[i].name << "': " << radars[i].scans << " scans, " << radars[i].detections
+       << " detections; Doppler scale " << io::number_text(radars[i].doppler_scale) << ", bias "
+       << io::number_text(radars[i].doppler_bias) << " m/s (simulated, not in sequence.yaml)\n";
   if (lum_hi > 0)
     os << "  luminance " << std::setprecision(3) << lum_lo << " .. " << lum_hi << " (0.1 .. 99.9 %): dynamic range "
        << dynamic_range_db() << " dB; extremes " << lum_min << " .. " << lum_max << "\n";
@@ -292,6 +341,7 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
   if (o.noise != "none" && o.noise != "realistic") throw std::invalid_argument("noise must be 'none' or 'realistic', not '" + o.noise + "'");
   if (!(o.duration_ns > 0)) throw std::invalid_argument("duration must be positive");
   if (!o.events && !o.radar) throw std::invalid_argument("nothing to simulate: events and radar both off");
+  if (const std::string p = radars_problem(o); !p.empty()) throw std::invalid_argument(p);
   GenSummary sum;
   const std::string scene_dir = o.scene_dir.empty() ? default_scene_dir() : o.scene_dir;
   const TimeNs duration = o.duration_ns;
@@ -299,10 +349,22 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
   // --- the world, flying the trajectory ---
   sim::WorldOptions wo;
   const Trajectory traj = flight(o, scene_dir, &wo);
+  const sim::RadarSimOptions ro = radar_options(o);
+  const std::vector<GenRadar> mounts = radar_mounts(o);
+  // A list replaces the world's one default radar (whose site the world makes otherwise).
+  if (!o.radars.empty()) {
+    wo.radars.clear();
+    for (const GenRadar& r : o.radars) {
+      RadarCalibration c;
+      c.name = r.name;
+      c.dims = ro.dims;
+      c.T_B_S = r.T_B_S;
+      wo.radars.push_back(c);
+    }
+  }
   sim::World world(wo, traj.reference);
   const CameraCalibration K = world.camera_calibration();
-  const sim::RadarSimOptions ro = radar_options(o);
-  const Pose T_B_R = world.radar_calibrations().at(0).T_B_S;
+  const int n_radars = static_cast<int>(mounts.size());
 
   // --- the sequence folder: written as DIR.partial, renamed when complete ---
   fs::path tmp = out_dir;
@@ -318,10 +380,19 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     converter.emplace(K.width, K.height, event_options(o));
     writer.emplace(tmp / "events.h5");
   }
-  std::optional<sim::RadarSimulator> radar;
+  // Every radar scans at the same instants (one rate): one world state per instant, and radar
+  // 0's scans are those of a single-radar sequence. Ties in radar.csv go by radar index.
+  std::vector<sim::RadarSimulator> radars;
+  std::vector<RadarCalibration> radar_cals;
   std::vector<TimeNs> scan_times;
   if (o.radar) {
-    radar.emplace(ro);
+    for (int i = 0; i < n_radars; ++i) {
+      const sim::RadarSimOptions ri = radar_options(o, i);
+      radars.emplace_back(ri);
+      radar_cals.push_back(sim::radar_calibration(ri, mounts[static_cast<std::size_t>(i)].name,
+                                                  world.radar_calibrations().at(static_cast<std::size_t>(i)).T_B_S));
+      sum.radars.push_back({mounts[static_cast<std::size_t>(i)].name, 0, 0, ri.doppler_scale, ri.doppler_bias});
+    }
     scan_times = sim::radar_scan_times(ro, 0, duration + 1);
   }
   Preview preview(tmp / "preview", o.events ? o.preview_frames : 0, duration, K);
@@ -366,13 +437,18 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     if (t == ts) {
       t0 = Clock::now();
       const GroundTruthSample g = world.ground_truth();
-      const SensorTwist st = sensor_twist(g.v_B, g.w_B, T_B_R);
-      RadarScan s = radar->scan(world.model(), world.data(), t, world.radar_pose_W(0), st.v, st.w, world.rig_body_id(),
-                                world.body_velocity_fn());
-      sum.detections += s.size();
-      preview.radar(s, T_B_R);
-      files.write(s);
-      ++sum.scans;
+      for (int i = 0; i < n_radars; ++i) {
+        const Pose& T_B_R = radar_cals[static_cast<std::size_t>(i)].T_B_S;
+        const SensorTwist st = sensor_twist(g.v_B, g.w_B, T_B_R);
+        RadarScan s = radars[static_cast<std::size_t>(i)].scan(world.model(), world.data(), t, world.radar_pose_W(i), st.v,
+                                                               st.w, world.rig_body_id(), world.body_velocity_fn());
+        sum.detections += s.size();
+        sum.radars[static_cast<std::size_t>(i)].detections += s.size();
+        ++sum.radars[static_cast<std::size_t>(i)].scans;
+        preview.radar(s, T_B_R);
+        files.write(s);
+        ++sum.scans;
+      }
       ++next_scan;
       sum.radar_s += seconds_since(t0);
     }
@@ -394,9 +470,8 @@ GenSummary generate_sequence(const GenOptions& o, const fs::path& out_dir, const
     sum.readout = converter->readout_stats();
     writer->close();
   }
-  files.finish(o, tmp, out_dir, o.events ? std::optional<CameraCalibration>(K) : std::nullopt,
-               o.radar ? std::optional<RadarCalibration>(sim::radar_calibration(ro, "front", T_B_R)) : std::nullopt,
-               wo.imu, sum.imu_samples);
+  files.finish(o, tmp, out_dir, o.events ? std::optional<CameraCalibration>(K) : std::nullopt, radar_cals, wo.imu,
+               sum.imu_samples);
   sum.wall_s = seconds_since(wall0);
   return sum;
 }

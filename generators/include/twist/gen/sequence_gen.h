@@ -23,6 +23,17 @@ class Fields;
 
 namespace twist::gen {
 
+// One radar of the rig, when the rig has several (GenOptions::radars). The Doppler scale and
+// bias are the simulator's truth: sequence.yaml does not state them (an estimator finds them).
+struct GenRadar {
+  std::string name;            // its name in sequence.yaml (unique)
+  Pose T_B_S;                  // mount: radar frame in B, {q_xyzw, t} as in sequence.yaml
+  double doppler_scale = 0.0;  // added to radar_sim.doppler_scale for this radar
+  double doppler_bias = 0.0;   // m/s, added to radar_sim.doppler_bias for this radar
+
+  static const io::Fields<GenRadar>& fields();  // YAML keys, units, comments, checks
+};
+
 struct GenOptions {
   std::string scene = "room";         // MJCF scene name in scene_dir
   std::string scene_dir;              // empty: the scenes of this source tree
@@ -43,6 +54,9 @@ struct GenOptions {
   std::optional<sim::EventConverterOptions> event_converter;
   std::optional<sim::RadarSimOptions> radar_sim;
   std::optional<sim::ImuOptions> imu_model;
+  // The rig's radars, each simulated with radar_sim's options but its own index, seed, mount
+  // and Doppler error; empty: one radar "front" at the origin of B (B is the radar frame).
+  std::vector<GenRadar> radars;
 
   static const io::Fields<GenOptions>& fields();  // YAML keys, units, comments, checks
   // The keys of a --config file read over `base`; InputError "file:line: key.path: problem".
@@ -54,10 +68,25 @@ struct GenOptions {
 // The options of each part that generate_sequence uses (presets resolved, the seed applied).
 sim::EventConverterOptions event_options(const GenOptions& o);
 sim::RadarSimOptions radar_options(const GenOptions& o);
+// The radars generate_sequence simulates: o.radars, or the one default radar when it is empty.
+std::vector<GenRadar> radar_mounts(const GenOptions& o);
+// Radar i's options: radar_options(o) with index i, its own seed (o.seed for radar 0, one
+// derived from (o.seed, i) for the others) and its Doppler scale and bias added.
+sim::RadarSimOptions radar_options(const GenOptions& o, int i);
+// Empty when o.radars is usable, else "radars...: problem" (names unique and not empty).
+std::string radars_problem(const GenOptions& o);
 sim::ImuOptions imu_options(const GenOptions& o);
+
+// What was simulated for one radar, with the Doppler error that sequence.yaml leaves out.
+struct GenRadarSummary {
+  std::string name;
+  std::size_t scans = 0, detections = 0;
+  double doppler_scale = 0, doppler_bias = 0;  // as simulated (radar_options(o, i))
+};
 
 struct GenSummary {
   std::size_t frames = 0, events = 0, scans = 0, detections = 0, gt_samples = 0, imu_samples = 0;
+  std::vector<GenRadarSummary> radars;  // in index order (empty when the radar is off)
   double wall_s = 0, render_s = 0, convert_s = 0, radar_s = 0, physics_s = 0;
   double peak_rate = 0;  // of the ground truth, rad/s
   // Rendered luminance over all frames and pixels: the 0.1 % and 99.9 % quantiles of the lit
