@@ -48,6 +48,13 @@ TEST(OptionsSim, GeneratorSectionsReportFileLineAndKeyPath) {
       {"imu_model:\n  gyro: 1\n", ":2: imu_model.gyro: unknown key (known: preset, enabled, "},
       {"imu_model:\n  T_B_S: {q_xyzw: [0, 0, 0, 2]}\n", ":2: imu_model.T_B_S.q_xyzw: expected a unit quaternion [x, y, z, w]"},
       {"imu_model:\n  rate_hz: 333\n", ":2: imu_model.rate_hz: period 1/rate must be a whole number of nanoseconds"},
+      {"radars:\n  - {name: a}\n  - {name: b}\n  - {name: a}\n", ":2: radars: radar names must be unique"},
+      {"radars:\n  - {name: a, T_B_S: {q_xyzw: [0, 0, 0, 2]}}\n", ":2: radars[0].T_B_S.q_xyzw: expected a unit quaternion [x, y, z, w]"},
+      {"radars:\n  - {name: a, T_B_S: {t: [0, 1]}}\n", ":2: radars[0].T_B_S.t: expected a list of 3 numbers, read '[0, 1]'"},
+      {"radars:\n  - {T_B_S: {t: [0, 1, 0]}}\n", ":2: radars[0].name: a radar needs a name"},
+      {"radars:\n  - {name: a, doppler_scale: -1}\n", ":2: radars[0].doppler_scale: must be > -1, read -1"},
+      {"radars:\n  - {name: a, colour: red}\n", ":2: radars[0].colour: unknown key (known: name, T_B_S, doppler_scale, doppler_bias)"},
+      {"radars: {name: a}\n", ":1: radars: expected a list, read '{name: a}'"},
   };
   for (const auto& c : cases) {
     const std::string e = gen_error(c.yaml);
@@ -128,6 +135,8 @@ TEST(OptionsSim, GeneratorPrintReadPrintIsIdentical) {
   o.duration_ns = 200'000'000;
   o.profile = "spin";
   o.sampling.lambda_px = 0.25;
+  o.radars = {{"front", Pose{}, 0.0, 0.0},
+              {"side", Pose{Quat(Eigen::AngleAxisd(1.0, Vec3::UnitZ())), Vec3(0.1, -0.3, 0.05)}, 0.013, -0.04}};
   std::ostringstream a;
   o.print(a);
   const auto file = twist::test::temp_dir("twist_test_options_gen_print") / "config.yaml";
@@ -140,6 +149,13 @@ TEST(OptionsSim, GeneratorPrintReadPrintIsIdentical) {
   EXPECT_EQ(sim::to_yaml(gen::event_options(back)), sim::to_yaml(gen::event_options(o)));
   EXPECT_EQ(gen::radar_options(back).to_yaml(), gen::radar_options(o).to_yaml());
   EXPECT_EQ(gen::imu_options(back).to_yaml(), gen::imu_options(o).to_yaml());
+  ASSERT_EQ(back.radars.size(), 2u);
+  EXPECT_EQ(back.radars[1].name, "side");
+  EXPECT_EQ(back.radars[1].T_B_S.t, o.radars[1].T_B_S.t);
+  EXPECT_EQ(back.radars[1].T_B_S.q.coeffs(), o.radars[1].T_B_S.q.coeffs());
+  EXPECT_EQ(back.radars[1].doppler_scale, 0.013);
+  EXPECT_EQ(back.radars[1].doppler_bias, -0.04);
+  EXPECT_EQ(gen::radar_options(back, 1).to_yaml(), gen::radar_options(o, 1).to_yaml());
 }
 
 }  // namespace
