@@ -152,3 +152,38 @@ TEST(EndToEnd, UrbanFlipAt25RadPerSecondTheGyroHalvesTheAngularError) {
   EXPECT_LE(with.back_lin, without.back_lin);
   EXPECT_GE(with.back_coverage, 0.99);
 }
+
+// Issue 20: a 1% Doppler scale error on one of two radars, found within 0.1%. A car on the road
+// scene, 4 s, realistic radar noise (no camera: the ratio of both radars' speeds is what tells
+// the scale, and the front radar is the speed standard). Radar 1 is the side radar yawed 60 deg.
+TEST(EndToEnd, TwoRadarsTheOnePercentDopplerScaleErrorIsFoundWithinATenthOfAPercent) {
+  const fs::path dir = twist::test::temp_dir("e2e_two_radars");
+  std::ofstream(dir / "gen.yaml")
+      << "events: false\n"
+         "radars:\n"
+         "  - {name: front, T_B_S: {q_xyzw: [0, 0, 0, 1], t: [0, 0, 0]}}\n"
+         "  - {name: side, T_B_S: {q_xyzw: [0, 0, 0.5, 0.8660254037844386], t: [0, 0.3, 0.1]}, doppler_scale: 0.01}\n";
+  ASSERT_EQ(run_tool("twist-gen -q --scene road --profile road --duration 4 --seed 1 --noise realistic --config " +
+                         (dir / "gen.yaml").string() + " --out " + (dir / "seq").string(),
+                     dir / "gen.log"),
+            0)
+      << slurp(dir / "gen.log");
+  std::ofstream(dir / "est.yaml") << "smoother: {estimate_doppler_scales: true}\n";
+  ASSERT_EQ(run_tool("twist-estimate --seq " + (dir / "seq").string() + " --out " + (dir / "est").string() +
+                         " --config " + (dir / "est.yaml").string(),
+                     dir / "est.log"),
+            0)
+      << slurp(dir / "est.log");
+  const std::string log = slurp(dir / "est.log");
+  EXPECT_NE(log.find("radar front: Doppler scale error 0 (the reference)"), std::string::npos) << log;
+  const std::string key = "radar side: Doppler scale error found ";
+  const auto p = log.find(key);
+  ASSERT_NE(p, std::string::npos) << log;
+  std::istringstream in(log.substr(p + key.size()));
+  double pct = 0, sigma_pct = 0;
+  std::string unit, pm;
+  in >> pct >> unit >> pm >> sigma_pct;
+  std::cout << "side radar: Doppler scale " << pct << " % +- " << sigma_pct << " % (true 1 %)\n";
+  EXPECT_LT(std::abs(pct - 1.0), 0.1);
+  EXPECT_LT(std::abs(pct - 1.0), 4.0 * sigma_pct);
+}
