@@ -154,8 +154,11 @@ TEST(EndToEnd, UrbanFlipAt25RadPerSecondTheGyroHalvesTheAngularError) {
 }
 
 // Issue 20: a 1% Doppler scale error on one of two radars, found within 0.1%. A car on the road
-// scene, 4 s, realistic radar noise (no camera: the ratio of both radars' speeds is what tells
-// the scale, and the front radar is the speed standard). Radar 1 is the side radar yawed 60 deg.
+// scene, realistic radar noise (no camera: the ratio of both radars' speeds is what tells the
+// scale, and the front radar is the speed standard). Radar 1 is the side radar yawed 60 deg. Its
+// sigma falls as 1 / sqrt(T): 0.04-0.07% after 4 s (5 of 15 runs of road, urban dji and room
+// flip then missed 0.1%, the worst by 0.17%), 0.015-0.044% after 12 s, where 8 of 8 runs were
+// within 0.06%. This is the worst of those (seed 2).
 TEST(EndToEnd, TwoRadarsTheOnePercentDopplerScaleErrorIsFoundWithinATenthOfAPercent) {
   const fs::path dir = twist::test::temp_dir("e2e_two_radars");
   std::ofstream(dir / "gen.yaml")
@@ -163,7 +166,7 @@ TEST(EndToEnd, TwoRadarsTheOnePercentDopplerScaleErrorIsFoundWithinATenthOfAPerc
          "radars:\n"
          "  - {name: front, T_B_S: {q_xyzw: [0, 0, 0, 1], t: [0, 0, 0]}}\n"
          "  - {name: side, T_B_S: {q_xyzw: [0, 0, 0.5, 0.8660254037844386], t: [0, 0.3, 0.1]}, doppler_scale: 0.01}\n";
-  ASSERT_EQ(run_tool("twist-gen -q --scene road --profile road --duration 4 --seed 1 --noise realistic --config " +
+  ASSERT_EQ(run_tool("twist-gen -q --scene road --profile road --duration 12 --seed 2 --noise realistic --config " +
                          (dir / "gen.yaml").string() + " --out " + (dir / "seq").string(),
                      dir / "gen.log"),
             0)

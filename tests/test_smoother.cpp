@@ -790,6 +790,17 @@ TEST(Smoother, DopplerScaleOfTheSecondRadarRecoveredExactly) {
     EXPECT_EQ(s.doppler_scale(0), 0.0) << name;  // the reference
     EXPECT_EQ(s.doppler_scale_sigma(0), 0.0) << name;
   }
+  // No reference: the lever arms in rotation give both scales absolutely, also exactly.
+  o.doppler_scale_reference = -1;
+  su.radars[0].scale = -0.005;
+  for (const auto& [name, opt] : solver_variants(o)) {
+    FixedLagSmoother s(opt);
+    const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+    const Errors e = errors(r.out, truth);
+    EXPECT_LT(e.max_v, 1e-6) << name << " (no reference)";
+    EXPECT_NEAR(s.doppler_scale(0), -0.005, 1e-9) << name << " (no reference)";
+    EXPECT_NEAR(s.doppler_scale(1), 0.01, 1e-9) << name << " (no reference)";
+  }
 }
 
 TEST(Smoother, DopplerScaleOfOnePercentRecoveredWithinATenthOfAPercent) {

@@ -106,6 +106,8 @@ struct SmootherOptions {
                                          //   absolute from lever arms in rotation
   int doppler_scale_reference = 0;       // radar whose Doppler is the speed standard (scale held
                                          //   at 0); -1: none, every scale free within its prior
+                                         //   (then the jerk prior, which a slower v_B lowers,
+                                         //   pulls the common scale up: +14.6% on nuScenes)
   double doppler_scale_prior_sigma = 0.02;   // prior on each scale error around 0 (2%); 0: none
   double doppler_scale_random_walk = 0.0;    // 1/sqrt(s), the scales' drift; 0: constants
 
