@@ -60,7 +60,9 @@ Truth sine_truth() {
 struct Radar {
   Pose T_B_S;
   bool planar = false;  // 2-D radar: vz unobservable
-  double scale = 0.0;   // its Doppler scale error: it reports (1 + scale) v_S
+  double scale = 0.0;   // its Doppler scale error: it reports (1 + scale) v_S - bias g
+  double bias = 0.0;    // m/s, its Doppler bias
+  Vec3 g = Vec3(1.05, 0.03, -0.02);  // a forward cone's bias gain (RadarVelocityMeasurement)
 };
 
 struct Scenario {
@@ -136,7 +138,8 @@ RunResult run(FixedLagSmoother& s, const Truth& truth, const Scenario& su, TimeN
         m.radar = static_cast<int>(k);
         m.T_B_S = r.T_B_S;
         const Vec3 vt = radar_vS(truth, r, tr);
-        m.v_S = (1.0 + r.scale) * vt;
+        m.v_S = (1.0 + r.scale) * vt - r.bias * r.g;
+        m.bias_gain = r.g;
         if (su.noise) m.v_S += su.sigma_v * Vec3(N(rng), N(rng), N(rng));
         if (su.radar_outliers > 0.0 && U(rng) < su.radar_outliers) m.v_S += 2.0 * Vec3(N(rng), N(rng), N(rng));
         m.cov = Mat3::Identity() * su.sigma_v * su.sigma_v;
@@ -145,7 +148,7 @@ RunResult run(FixedLagSmoother& s, const Truth& truth, const Scenario& su, TimeN
           m.cov.row(2).setConstant(nan());
           m.cov.col(2).setConstant(nan());
         }
-        if (k == 0 && !r.planar) res.front_err_v += (m.v_S / (1.0 + r.scale) - vt).norm();
+        if (k == 0 && !r.planar) res.front_err_v += ((m.v_S + r.bias * r.g) / (1.0 + r.scale) - vt).norm();
         const Admission a = s.add(m);
         // Only a first scan whose clock offset puts it before the window may be refused.
         EXPECT_TRUE(a.accepted || tr == t_begin) << a.reason;
@@ -825,6 +828,58 @@ TEST(Smoother, DopplerScaleOfOnePercentRecoveredWithinATenthOfAPercent) {
       EXPECT_LT(std::abs(err), 4.0 * sd) << name << " seed " << seed;
       EXPECT_LT(errors(r.out, truth, kNsPerS).mean_v, r.front_err_v) << name << " seed " << seed;
     }
+  }
+}
+
+TEST(Smoother, DopplerBiasesAndScaleRecoveredExactly) {
+  // Exact data, no priors: both radars read a Doppler bias (0.04, -0.03 m/s), radar 1 also 1%
+  // fast. Two boresights tell the biases from v_B; every solver returns all three.
+  SmootherOptions o = exact_options();
+  o.estimate_doppler_scales = true;
+  o.estimate_doppler_biases = true;
+  o.doppler_scale_prior_sigma = 0.0;
+  o.doppler_bias_prior_sigma = 0.0;
+  const Truth truth = spline_truth(o.knot_spacing_ns, 2 * kNsPerS, 29);
+  Scenario su = two_radars(0.01);
+  su.radars[0].bias = 0.04;
+  su.radars[1].bias = -0.03;
+  su.noise = false;
+  su.radar_hz = 100.0;
+  for (const auto& [name, opt] : solver_variants(o)) {
+    FixedLagSmoother s(opt);
+    const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+    const Errors e = errors(r.out, truth);
+    EXPECT_LT(e.max_v, 1e-6) << name;
+    EXPECT_NEAR(s.doppler_scale(1), 0.01, 1e-9) << name;
+    EXPECT_NEAR(s.doppler_bias(0), 0.04, 1e-8) << name;
+    EXPECT_NEAR(s.doppler_bias(1), -0.03, 1e-8) << name;
+    EXPECT_TRUE(std::isfinite(s.doppler_bias_sigma(0))) << name;
+  }
+}
+
+TEST(Smoother, DopplerBiasOfFiveCentimetresPerSecondFoundWithinItsNoise) {
+  // Radar 1 reads 0.05 m/s too receding (and 1% fast); 0.01 m/s per axis at 20 Hz over 6 s.
+  // The bias shows along g against the other radar: sigma ~ 0.01 sqrt(2 / 120) ~ 1.3e-3 m/s,
+  // somewhat more for its correlation with v_B and the scale. Within 4 sigmas, and sigma below
+  // 3e-3 m/s; the scale still within 0.1%.
+  SmootherOptions o;
+  o.estimate_doppler_scales = true;
+  o.estimate_doppler_biases = true;
+  Scenario su = two_radars(0.01);
+  su.radars[1].bias = 0.05;
+  su.sigma_v = 0.01;
+  const Truth truth = sine_truth();
+  for (const auto& [name, opt] : solver_variants(o)) {
+    FixedLagSmoother s(opt);
+    const RunResult r = run(s, truth, su, 0, 6 * kNsPerS);
+    for (int k = 0; k < 2; ++k) {
+      const double err = s.doppler_bias(k) - su.radars[k].bias, sd = s.doppler_bias_sigma(k);
+      std::cout << name << " radar " << k << ": bias error " << err << " m/s, sigma " << sd << "\n";
+      EXPECT_LT(std::abs(err), 4.0 * sd) << name << " " << k;
+      EXPECT_LT(sd, 3e-3) << name << " " << k;
+    }
+    EXPECT_LT(std::abs(s.doppler_scale(1) - 0.01), 0.001) << name;
+    EXPECT_LT(errors(r.out, truth, kNsPerS).mean_v, r.front_err_v) << name;
   }
 }
 

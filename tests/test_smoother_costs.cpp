@@ -112,6 +112,39 @@ TEST(SmootherCosts, RadarVelocityWithDopplerScaleValueAndJacobians) {
   EXPECT_LT(r.norm(), 1e-12);
   kappa = 0.97;
   expect_jacobians_ok(*cost, p);
+  // And a Doppler bias b: the scan's fit reads (1 + s) v_S - b g; at beta = kappa b, zero again.
+  const double b = 0.04;
+  m.bias_gain = Vec3(1.1, -0.05, 0.02);
+  m.v_S = (1.0 + s) * vS - b * m.bias_gain;
+  std::unique_ptr<ceres::CostFunction> both(make_radar_velocity_cost(m, L, f.st(), true, true));
+  kappa = 1.0 / (1.0 + s);
+  double beta = kappa * b;
+  p.push_back(&beta);
+  ASSERT_TRUE(both->Evaluate(p.data(), r.data(), nullptr));
+  EXPECT_LT(r.norm(), 1e-12);
+  beta = -0.02;
+  expect_jacobians_ok(*both, p);
+}
+
+TEST(SmootherCosts, DopplerWithScaleAndBiasValueAndJacobians) {
+  // A detection read as (1 + s) d + b: zero at kappa = 1 / (1 + s), beta = kappa b.
+  Fixture f;
+  const Pose T = random_pose(f.rng);
+  const Vec3 vb = f.v.value(f.tau()), wb = f.w.value(f.tau());
+  const Vec3 vS = T.R().transpose() * (vb + wb.cross(T.t));
+  const Vec3 p(8.0, 1.5, -0.7);
+  const double s = -0.008, b = 0.03, d = (1.0 + s) * (-p.normalized().dot(vS)) + b;
+  std::unique_ptr<ceres::CostFunction> cost(make_doppler_cost(p, d, 0.05, T, f.st(), true, true));
+  auto q = f.params(true);
+  double kappa = 1.0 / (1.0 + s), beta = kappa * b;
+  q.push_back(&kappa);
+  q.push_back(&beta);
+  double r = 1.0;
+  ASSERT_TRUE(cost->Evaluate(q.data(), &r, nullptr));
+  EXPECT_LT(std::abs(r), 1e-12);
+  kappa = 1.03;
+  beta = 0.01;
+  expect_jacobians_ok(*cost, q);
 }
 
 TEST(SmootherCosts, RadarVelocityWithUnobservableVz) {

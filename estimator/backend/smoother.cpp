@@ -346,6 +346,18 @@ Vec3 FixedLagSmoother::gyro_bias() const {
   return b;
 }
 double FixedLagSmoother::doppler_scale_sigma(int radar) const { return impl_->doppler_scale_sigma(radar); }
+// b = beta / kappa; sigma_b ~ sigma_beta / kappa.
+double FixedLagSmoother::doppler_bias_sigma(int radar) const {
+  const DopplerScale* d = impl_->scales.find(radar);
+  if (!impl_->opt.estimate_doppler_biases || !impl_->has_estimate || d == nullptr) return nan();
+  return impl_->factor.doppler_bias_sigma(radar) / d->kappa;
+}
+double FixedLagSmoother::doppler_bias(int radar) const {
+  const double sd = doppler_bias_sigma(radar), prior = impl_->opt.doppler_bias_prior_sigma;
+  if (!(sd < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd))) return nan();
+  const DopplerScale* d = impl_->scales.find(radar);
+  return d->beta / d->kappa;
+}
 double FixedLagSmoother::doppler_scale(int radar) const {
   const double sd = impl_->doppler_scale_sigma(radar);
   if (sd == 0.0) return 0.0;  // the reference

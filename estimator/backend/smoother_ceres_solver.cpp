@@ -65,8 +65,10 @@ class CeresWindowSolver final : public WindowSolver {
                      s_.opt.observability_eps, &prior_);
     diffuse_prior(&prior_, s_.gyro.data(), gyro_bias_step_variance(s_.opt, s_.knots.dt_s),
                   s_.opt.observability_eps);
-    for (auto& [radar, d] : s_.scales.all())
+    for (auto& [radar, d] : s_.scales.all()) {
       diffuse_prior(&prior_, &d.kappa, doppler_scale_step_variance(s_.opt, s_.knots.dt_s), s_.opt.observability_eps);
+      diffuse_prior(&prior_, &d.beta, doppler_bias_step_variance(s_.opt, s_.knots.dt_s), s_.opt.observability_eps);
+    }
   }
   void end_update() override {
     terms_.clear();  // they point into the items erased next
@@ -78,7 +80,7 @@ class CeresWindowSolver final : public WindowSolver {
     prior_ = Prior();
     for (auto& [id, c] : s_.clocks.all()) c.in_prior = false;
     s_.gyro.in_prior = false;
-    for (auto& [radar, d] : s_.scales.all()) d.in_prior = false;
+    for (auto& [radar, d] : s_.scales.all()) d.in_prior = d.beta_in_prior = false;
   }
   TimeNs held_segment() const override { return held_segment_; }
 
@@ -199,10 +201,12 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
   };
   switch (it.kind) {
     case Kind::kRadar: {
-      const bool scale = s_.scales.free(it.radar.radar);
+      const int radar = it.radar.radar;
+      const bool scale = s_.scales.free(radar), bias = s_.scales.bias_free(radar);
       auto bl = blocks(true);
-      if (scale) bl.push_back(&s_.scales.scale(it.radar.radar).kappa);
-      push(make_radar_velocity_cost(it.radar, it.L, st, scale), bl, true);
+      if (scale) bl.push_back(&s_.scales.scale(radar).kappa);
+      if (bias) bl.push_back(&s_.scales.scale(radar).beta);
+      push(make_radar_velocity_cost(it.radar, it.L, st, scale, bias), bl, true);
       break;
     }
     case Kind::kAngular: push(make_angular_velocity_cost(it.angular, it.L, st), blocks(false), true); break;
@@ -214,12 +218,13 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
     }
     case Kind::kDoppler: {
       const auto& m = it.doppler;
-      const bool scale = s_.scales.free(m.radar);
+      const bool scale = s_.scales.free(m.radar), bias = s_.scales.bias_free(m.radar);
       auto bl = blocks(true);
       if (scale) bl.push_back(&s_.scales.scale(m.radar).kappa);
+      if (bias) bl.push_back(&s_.scales.scale(m.radar).beta);
       for (std::size_t i = 0; i < m.points.size(); ++i) {
         const double s = m.sigma.size() == 1 ? m.sigma[0] : m.sigma[i];
-        push(make_doppler_cost(m.points[i], m.doppler[i], s, m.T_B_S, st, scale), bl, true);
+        push(make_doppler_cost(m.points[i], m.doppler[i], s, m.T_B_S, st, scale, bias), bl, true);
       }
       break;
     }
@@ -295,15 +300,21 @@ void CeresWindowSolver::add_gyro_bias_prior() {
   }
 }
 
-// A radar's Doppler scale prior N(1, sigma^2) on kappa joins with its first velocity.
+// A radar's Doppler scale prior N(1, sigma^2) on kappa, and its bias's N(0, sigma_b^2) on beta,
+// join with its first measurement.
 void CeresWindowSolver::add_scale_priors() {
   for (const auto& it : items_) {
     const int radar = it.kind == Kind::kRadar ? it.radar.radar : it.kind == Kind::kDoppler ? it.doppler.radar : -1;
-    if (radar < 0 || !s_.scales.free(radar)) continue;
+    if (radar < 0) continue;
     DopplerScale& d = s_.scales.scale(radar);
-    if (d.in_prior || !(s_.opt.doppler_scale_prior_sigma > 0.0)) continue;
-    append_prior(&prior_, &d.kappa, 1, s_.opt.doppler_scale_prior_sigma);
-    d.in_prior = true;
+    if (s_.scales.free(radar) && !d.in_prior && s_.opt.doppler_scale_prior_sigma > 0.0) {
+      append_prior(&prior_, &d.kappa, 1, s_.opt.doppler_scale_prior_sigma);
+      d.in_prior = true;
+    }
+    if (s_.scales.bias_free(radar) && !d.beta_in_prior && s_.opt.doppler_bias_prior_sigma > 0.0) {
+      append_prior(&prior_, &d.beta, 1, s_.opt.doppler_bias_prior_sigma);
+      d.beta_in_prior = true;
+    }
   }
 }
 
@@ -403,6 +414,7 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
   WindowFactor step;
   step.gyro_bias_row = factor->gyro_bias_row;
   step.scale_row = factor->scale_row;
+  step.bias_row = factor->bias_row;
   for (int it = 0; it < std::max(1, s_.opt.max_iterations); ++it) {
     affine.normal_equations(x, loss_.get(), &H, &g);
     // The step solves (H + lambda D) dx = -g with a Levenberg damping of 1e-8 of each diagonal
@@ -430,6 +442,7 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
     }
     if (factor->gyro_bias_row >= 0) s_.gyro.b += dx.segment<3>(factor->gyro_bias_row);
     for (const auto& [radar, row] : factor->scale_row) s_.scales.scale(radar).kappa += dx[row];
+    for (const auto& [radar, row] : factor->bias_row) s_.scales.scale(radar).beta += dx[row];
     ++s_.stats.solver_iterations;
     if (!(dx.dot(H * dx) > 1e-6)) break;
   }
@@ -444,8 +457,8 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
 }
 
 // Rows of the active knots (v, w of each), after them the estimated offsets that a term holds,
-// then the gyro bias, then the Doppler scales; those rows go into factor->clock_index,
-// gyro_bias_row and scale_row when a factor is given.
+// then the gyro bias, then the Doppler scales and biases; those rows go into factor->clock_index,
+// gyro_bias_row, scale_row and bias_row when a factor is given.
 std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFactor* factor, int* knot_params,
                                                                      int* n_out) const {
   Knots& K = s_.knots;
@@ -476,13 +489,24 @@ std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFac
     index[s_.gyro.data()] = n;
     n += 3;
   }
-  if (factor) factor->scale_row.clear();
+  if (factor) {
+    factor->scale_row.clear();
+    factor->bias_row.clear();
+  }
+  auto used = [this](const double* p) {
+    for (const auto& t : terms_)
+      if (std::find(t.blocks.begin(), t.blocks.end(), p) != t.blocks.end()) return true;
+    return false;
+  };
   for (auto& [radar, d] : s_.scales.all()) {
-    bool used = false;
-    for (const auto& t : terms_) used = used || std::find(t.blocks.begin(), t.blocks.end(), &d.kappa) != t.blocks.end();
-    if (!used) continue;
-    if (factor) factor->scale_row[radar] = n;
-    index[&d.kappa] = n++;
+    if (used(&d.kappa)) {
+      if (factor) factor->scale_row[radar] = n;
+      index[&d.kappa] = n++;
+    }
+    if (used(&d.beta)) {
+      if (factor) factor->bias_row[radar] = n;
+      index[&d.beta] = n++;
+    }
   }
   *n_out = n;
   return index;

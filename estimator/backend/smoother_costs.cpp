@@ -43,18 +43,19 @@ constexpr int kRho = kDelta + 1;
 
 // Radar velocity.
 //   v_S(t) = R_SB (v_B(t) + w_B(t) x t_BS),  v_B = sum_j B_j v_j,  w_B = sum_j B_j w_j,
-//   r = L (kappa v_S^ - v_S(t + delta)),
-// with kappa = 1 / (1 + s) the inverse of the radar's Doppler scale error s (a block when
-// estimated, else 1): a radar whose Doppler reads (1 + s) times the range rate reports
-// (1 + s) v_S, and this form keeps r affine in (knots, kappa). Since w x t = -[t]x w:
+//   r = L (kappa v_S^ + beta g - v_S(t + delta)),
+// with kappa = 1 / (1 + s), s the radar's Doppler scale error, and beta = kappa b, b its Doppler
+// bias (blocks when estimated, else 1 and 0): a radar whose Doppler reads (1 + s) d + b reports
+// v_S^ = (1 + s) v_S - b g (g = m.bias_gain), and this form keeps r affine in (knots, kappa,
+// beta). Since w x t = -[t]x w:
 //   dr/dv_j = -L R_SB B_j,   dr/dw_j = L R_SB [t_BS]x B_j,
-//   dr/ddelta = -L R_SB (dv_B/dt + dw_B/dt x t_BS),   dr/dkappa = L v_S^.
+//   dr/ddelta = -L R_SB (dv_B/dt + dw_B/dt x t_BS),   dr/dkappa = L v_S^,   dr/dbeta = L g.
 class RadarVelocityCost : public ceres::CostFunction {
  public:
   static ceres::CostFunction* Create(const RadarVelocityMeasurement& m,
                                      const Eigen::Matrix<double, -1, 3>& L,
-                                     const SegmentTime& seg, bool scale) {
-    return new RadarVelocityCost(m, L, seg, scale);
+                                     const SegmentTime& seg, bool scale, bool bias) {
+    return new RadarVelocityCost(m, L, seg, scale, bias);
   }
 
   bool Evaluate(double const* const* p, double* residuals, double** jac) const override {
@@ -64,7 +65,9 @@ class RadarVelocityCost : public ceres::CostFunction {
     const int m = static_cast<int>(L_.rows());
     Eigen::Map<Eigen::VectorXd> r(residuals, m);
     const double kappa = scale_ ? p[kDelta + 1][0] : 1.0;
-    r = L_ * (kappa * v_hat_ - R_SB_ * (v + w.cross(t_BS_)));
+    const int kb = kDelta + 1 + (scale_ ? 1 : 0);
+    const double beta = bias_ ? p[kb][0] : 0.0;
+    r = L_ * (kappa * v_hat_ + beta * g_ - R_SB_ * (v + w.cross(t_BS_)));
     if (!jac) return true;
     const Eigen::Matrix<double, -1, 3> LR = L_ * R_SB_;
     const Eigen::Matrix<double, -1, 3> LRt = LR * skew(t_BS_);
@@ -77,26 +80,29 @@ class RadarVelocityCost : public ceres::CostFunction {
       Eigen::Map<Eigen::VectorXd>(jac[kDelta], m) = -LR * (vd + wd.cross(t_BS_));
     }
     if (scale_ && jac[kDelta + 1]) Eigen::Map<Eigen::VectorXd>(jac[kDelta + 1], m) = L_ * v_hat_;
+    if (bias_ && jac[kb]) Eigen::Map<Eigen::VectorXd>(jac[kb], m) = L_ * g_;
     return true;
   }
 
  private:
   RadarVelocityCost(const RadarVelocityMeasurement& m, const Eigen::Matrix<double, -1, 3>& L,
-                    const SegmentTime& seg, bool scale)
-      : L_(L), R_SB_(m.T_B_S.R().transpose()), t_BS_(m.T_B_S.t), seg_(seg), scale_(scale) {
+                    const SegmentTime& seg, bool scale, bool bias)
+      : L_(L), R_SB_(m.T_B_S.R().transpose()), t_BS_(m.T_B_S.t), seg_(seg), scale_(scale), bias_(bias) {
+    for (int i = 0; i < 3; ++i) g_[i] = std::isfinite(m.bias_gain[i]) ? m.bias_gain[i] : 0.0;
     // NaN components have zero columns in L; keep them out of the arithmetic.
     for (int i = 0; i < 3; ++i) v_hat_[i] = std::isfinite(m.v_S[i]) ? m.v_S[i] : 0.0;
     set_num_residuals(static_cast<int>(L.rows()));
     for (int j = 0; j < 2 * kSplineOrder; ++j) mutable_parameter_block_sizes()->push_back(3);
     mutable_parameter_block_sizes()->push_back(1);
     if (scale) mutable_parameter_block_sizes()->push_back(1);
+    if (bias) mutable_parameter_block_sizes()->push_back(1);
   }
   Eigen::Matrix<double, -1, 3> L_;
-  Vec3 v_hat_;
+  Vec3 v_hat_, g_;
   Mat3 R_SB_;
   Vec3 t_BS_;
   SegmentTime seg_;
-  bool scale_;
+  bool scale_, bias_;
 };
 
 // Angular velocity, and the gyroscope with its bias b (bias block present):
@@ -149,15 +155,17 @@ class AngularVelocityCost : public ceres::CostFunction {
 };
 
 // One Doppler detection (tightly coupled).
-//   d = -h^T v_S for a static point, so r = (kappa d + h^T R_SB (v_B + w_B x t_BS)) / sigma,
-//   kappa = 1 / (1 + s) as in the radar velocity (a block when estimated, else 1),
+//   d = -h^T v_S for a static point, read as (1 + s) d + b: kappa (d^ - b) = d, so with kappa,
+//   beta = kappa b as in the radar velocity (blocks when estimated, else 1 and 0)
+//   r = (kappa d - beta + h^T R_SB (v_B + w_B x t_BS)) / sigma,
 //   dr/dv_j = h^T R_SB B_j / sigma,   dr/dw_j = -h^T R_SB [t_BS]x B_j / sigma,
-//   dr/ddelta = h^T R_SB (dv_B/dt + dw_B/dt x t_BS) / sigma,   dr/dkappa = d / sigma.
+//   dr/ddelta = h^T R_SB (dv_B/dt + dw_B/dt x t_BS) / sigma,
+//   dr/dkappa = d / sigma,   dr/dbeta = -1 / sigma.
 class DopplerCost : public ceres::CostFunction {
  public:
   static ceres::CostFunction* Create(const Vec3& p, double doppler, double sigma,
-                                     const Pose& T_B_S, const SegmentTime& seg, bool scale) {
-    return new DopplerCost(p, doppler, sigma, T_B_S, seg, scale);
+                                     const Pose& T_B_S, const SegmentTime& seg, bool scale, bool bias) {
+    return new DopplerCost(p, doppler, sigma, T_B_S, seg, scale, bias);
   }
 
   bool Evaluate(double const* const* p, double* residuals, double** jac) const override {
@@ -165,7 +173,9 @@ class DopplerCost : public ceres::CostFunction {
     e.weights(seg_, p[kDelta][0]);
     const Vec3 v = e.value(p + kV), w = e.value(p + kW);
     const double kappa = scale_ ? p[kDelta + 1][0] : 1.0;
-    residuals[0] = (kappa * d_ + g_.dot(v + w.cross(t_BS_))) / sigma_;
+    const int kb = kDelta + 1 + (scale_ ? 1 : 0);
+    const double beta = bias_ ? p[kb][0] : 0.0;
+    residuals[0] = (kappa * d_ - beta + g_.dot(v + w.cross(t_BS_))) / sigma_;
     if (!jac) return true;
     const Vec3 gs = g_ / sigma_;
     const Vec3 gt = -(gs.transpose() * skew(t_BS_)).transpose();
@@ -178,23 +188,26 @@ class DopplerCost : public ceres::CostFunction {
       jac[kDelta][0] = gs.dot(vd + wd.cross(t_BS_));
     }
     if (scale_ && jac[kDelta + 1]) jac[kDelta + 1][0] = d_ / sigma_;
+    if (bias_ && jac[kb]) jac[kb][0] = -1.0 / sigma_;
     return true;
   }
 
  private:
   DopplerCost(const Vec3& p, double doppler, double sigma, const Pose& T_B_S,
-              const SegmentTime& seg, bool scale)
-      : g_(T_B_S.R() * p.normalized()), t_BS_(T_B_S.t), d_(doppler), sigma_(sigma), seg_(seg), scale_(scale) {
+              const SegmentTime& seg, bool scale, bool bias)
+      : g_(T_B_S.R() * p.normalized()), t_BS_(T_B_S.t), d_(doppler), sigma_(sigma), seg_(seg), scale_(scale),
+        bias_(bias) {
     set_num_residuals(1);
     for (int j = 0; j < 2 * kSplineOrder; ++j) mutable_parameter_block_sizes()->push_back(3);
     mutable_parameter_block_sizes()->push_back(1);
     if (scale) mutable_parameter_block_sizes()->push_back(1);
+    if (bias) mutable_parameter_block_sizes()->push_back(1);
   }
   Vec3 g_;  // R_BS h, so that h^T R_SB x = g^T x
   Vec3 t_BS_;
   double d_, sigma_;
   SegmentTime seg_;
-  bool scale_;
+  bool scale_, bias_;
 };
 
 // One normal flow (tightly coupled), DESIGN 2.2: the motion field of a static point at inverse
@@ -323,8 +336,8 @@ std::string whitening_3d(const Vec3& value, const Mat3& cov, Eigen::Matrix<doubl
 
 ceres::CostFunction* make_radar_velocity_cost(const RadarVelocityMeasurement& m,
                                               const Eigen::Matrix<double, -1, 3>& L,
-                                              const SegmentTime& seg, bool scale) {
-  return RadarVelocityCost::Create(m, L, seg, scale);
+                                              const SegmentTime& seg, bool scale, bool bias) {
+  return RadarVelocityCost::Create(m, L, seg, scale, bias);
 }
 ceres::CostFunction* make_angular_velocity_cost(const AngularVelocityMeasurement& m,
                                                 const Eigen::Matrix<double, -1, 3>& L,
@@ -336,8 +349,8 @@ ceres::CostFunction* make_gyro_cost(const AngularVelocityMeasurement& m, const E
   return AngularVelocityCost::Create(m, L, seg, true);
 }
 ceres::CostFunction* make_doppler_cost(const Vec3& p, double doppler, double sigma,
-                                       const Pose& T_B_S, const SegmentTime& seg, bool scale) {
-  return DopplerCost::Create(p, doppler, sigma, T_B_S, seg, scale);
+                                       const Pose& T_B_S, const SegmentTime& seg, bool scale, bool bias) {
+  return DopplerCost::Create(p, doppler, sigma, T_B_S, seg, scale, bias);
 }
 ceres::CostFunction* make_normal_flow_cost(const NormalFlowObservation& f, const Pose& T_B_C,
                                            const SegmentTime& seg) {

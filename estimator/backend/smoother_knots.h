@@ -80,17 +80,22 @@ struct GyroBias {
 // Doppler scale of one radar: kappa = 1 / (1 + s), s the error of its Doppler's scale (a radar
 // reading (1 + s) times the range rate), a scalar Ceres block like an offset, one value over
 // the window. Estimating kappa rather than s keeps the radar residual affine (smoother_costs).
+//   beta = kappa b, b the radar's Doppler bias (m/s; it reads (1 + s) d + b), likewise.
 struct DopplerScale {
   double kappa = 1.0;     // current estimate
-  bool in_prior = false;  // its initial prior has been put into the marginalisation prior
+  double beta = 0.0;      // m/s
+  bool in_prior = false;  // kappa's initial prior has been put into the marginalisation prior
+  bool beta_in_prior = false;
 };
 
 // The radars' scales: which are estimated, and their values (std::map: stable addresses).
 class DopplerScales {
  public:
   explicit DopplerScales(const SmootherOptions& opt)
-      : on_(opt.estimate_doppler_scales), reference_(opt.doppler_scale_reference) {}
+      : on_(opt.estimate_doppler_scales), bias_on_(opt.estimate_doppler_biases),
+        reference_(opt.doppler_scale_reference) {}
   bool free(int radar) const { return on_ && radar != reference_; }
+  bool bias_free(int) const { return bias_on_; }
   DopplerScale& scale(int radar) { return scales_[radar]; }
   const DopplerScale* find(int radar) const {
     auto f = scales_.find(radar);
@@ -99,7 +104,7 @@ class DopplerScales {
   std::map<int, DopplerScale>& all() { return scales_; }
 
  private:
-  bool on_ = false;
+  bool on_ = false, bias_on_ = false;
   int reference_ = -1;
   std::map<int, DopplerScale> scales_;
 };

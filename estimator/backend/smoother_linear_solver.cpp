@@ -10,7 +10,7 @@
 //
 // Layout: knot k's v_B at rows 6 (k - first_active) + 0..2, its w_B at + 3..5; after the knots
 // the slow states in order of arrival: the gyro bias (3 rows) once a gyro sample has come, a
-// radar's Doppler scale kappa (1 row) once that radar's first velocity has. Each leaving knot
+// radar's Doppler scale kappa and bias beta (1 row each) once that radar's first velocity has. Each leaving knot
 // diffuses them by their random walks (diffuse_block) over everything H holds, the window's own
 // data included: the Ceres solver diffuses its marginalisation prior only. The two differ by the
 // walk over one window (gyro: 1e-4 rad/s^2/sqrt(Hz) over 0.4 s, 6e-5 rad/s), far below the
@@ -42,20 +42,23 @@ class LinearWindowSolver final : public WindowSolver {
   int lin_index(TimeNs knot, int spline, int comp) const {
     return static_cast<int>(kKnotDim * (knot - s_.knots.first_active) + 3 * spline + comp);
   }
-  // A slow state: kGyroBias or a radar's index (its Doppler scale), and its place in the tail.
+  // A slow state: kGyroBias, a radar's index (its Doppler scale) or bias_id(radar) (its Doppler
+  // bias), and its place in the tail.
   static constexpr int kGyroBias = -1;
+  static constexpr int kBiasIds = 1 << 20;
+  static int bias_id(int radar) { return kBiasIds + radar; }
   struct Slow {
     int id;
     int offset;  // rows after the knots
     int size;
   };
-  void accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl, int slow_id = kNone);
+  void accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl,
+                  const std::vector<int>& slow_ids = {});
   int tail_row() const { return static_cast<int>(H_.rows()) - nb_; }
   const Slow* find_slow(int id) const;
   int slow_row(int id) const { return tail_row() + find_slow(id)->offset; }
   // Appends the rows of a slow state at `value` with the prior N(value, sigma^2) (none for 0).
   void add_slow(int id, int size, const double* value, double sigma);
-  static constexpr int kNone = -2;
 
   WindowState s_;
   Eigen::Matrix4d G2_;  // smoothness Gram matrix of one segment
@@ -109,11 +112,20 @@ void LinearWindowSolver::add(Item&& item, TimeNs seg) {
                        s_.knots.dt_s};
   if (item.kind == Kind::kRadar) {
     const int radar = item.radar.radar;
-    const bool scale = s_.scales.free(radar);
-    if (scale && !find_slow(radar))
-      add_slow(radar, 1, &s_.scales.scale(radar).kappa, s_.opt.doppler_scale_prior_sigma);
-    std::unique_ptr<ceres::CostFunction> c(make_radar_velocity_cost(item.radar, item.L, st, scale));
-    accumulate(*c, seg, {0, 0, 0, 0, 1, 1, 1, 1}, scale ? radar : kNone);
+    const bool scale = s_.scales.free(radar), bias = s_.scales.bias_free(radar);
+    std::vector<int> slow;
+    if (scale) {
+      if (!find_slow(radar)) add_slow(radar, 1, &s_.scales.scale(radar).kappa, s_.opt.doppler_scale_prior_sigma);
+      slow.push_back(radar);
+    }
+    if (bias) {
+      // beta = kappa b: its prior's sigma in m/s, as b's (kappa ~ 1).
+      if (!find_slow(bias_id(radar)))
+        add_slow(bias_id(radar), 1, &s_.scales.scale(radar).beta, s_.opt.doppler_bias_prior_sigma);
+      slow.push_back(bias_id(radar));
+    }
+    std::unique_ptr<ceres::CostFunction> c(make_radar_velocity_cost(item.radar, item.L, st, scale, bias));
+    accumulate(*c, seg, {0, 0, 0, 0, 1, 1, 1, 1}, slow);
   } else if (item.kind == Kind::kAngular) {
     std::unique_ptr<ceres::CostFunction> c(make_angular_velocity_cost(item.angular, item.L, st));
     accumulate(*c, seg, {1, 1, 1, 1});
@@ -123,7 +135,7 @@ void LinearWindowSolver::add(Item&& item, TimeNs seg) {
       add_slow(kGyroBias, 3, s_.gyro.data(), s_.opt.gyro_bias_prior_sigma);
     }
     std::unique_ptr<ceres::CostFunction> c(make_gyro_cost(item.angular, item.L, st));
-    accumulate(*c, seg, {1, 1, 1, 1}, kGyroBias);
+    accumulate(*c, seg, {1, 1, 1, 1}, {kGyroBias});
   }
   // Doppler and flows never arrive here: they make the problem nonlinear (tightly_coupled).
 }
@@ -146,8 +158,9 @@ void LinearWindowSolver::add_slow(int id, int size, const double* value, double 
 
 // H += J^T J, b -= J^T r0 for a cost evaluated at zero knots (and zero slow state). `spl` gives
 // for each knot block whether it is v (0) or w (1); a trailing offset block is ignored (fixed
-// here), and the block after it is slow state `slow_id` (kNone: no such block).
-void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl, int slow_id) {
+// here), and the blocks after it are the slow states `slow_ids`.
+void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const std::vector<int>& spl,
+                                    const std::vector<int>& slow_ids) {
   const int m = cost.num_residuals();
   const auto& sizes = cost.parameter_block_sizes();
   std::vector<std::vector<double>> values(sizes.size()), jac(sizes.size());
@@ -162,8 +175,12 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
   Eigen::VectorXd r0(m);
   cost.Evaluate(params.data(), r0.data(), jptr.data());
   const int nk = static_cast<int>(spl.size());
-  const Slow* slow = slow_id == kNone ? nullptr : find_slow(slow_id);
-  const int ns = slow ? slow->size : 0;
+  std::vector<const Slow*> slow;
+  int ns = 0;
+  for (int id : slow_ids) {
+    slow.push_back(find_slow(id));
+    ns += slow.back()->size;
+  }
   const int cols = 3 * nk + ns;
   Eigen::MatrixXd J(m, cols);
   std::vector<int> idx(cols);
@@ -172,9 +189,10 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
     const TimeNs knot = seg + (k % kOrder);
     for (int i = 0; i < 3; ++i) idx[3 * k + i] = lin_index(knot, spl[k], i);
   }
-  if (slow) {
-    J.rightCols(ns) = Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(jac[nk + 1].data(), m, ns);
-    for (int i = 0; i < ns; ++i) idx[3 * nk + i] = tail_row() + slow->offset + i;
+  for (std::size_t k = 0, col = 3 * nk; k < slow.size(); col += slow[k]->size, ++k) {
+    const int sz = slow[k]->size;
+    J.middleCols(col, sz) = Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(jac[nk + 1 + k].data(), m, sz);
+    for (int i = 0; i < sz; ++i) idx[col + i] = tail_row() + slow[k]->offset + i;
   }
   const Eigen::MatrixXd JtJ = J.transpose() * J;
   const Eigen::VectorXd Jtr = J.transpose() * r0;
@@ -188,8 +206,11 @@ bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
   // Before compute: the slow states border their groups.
   factor->gyro_bias_row = find_slow(kGyroBias) ? slow_row(kGyroBias) : -1;
   factor->scale_row.clear();
-  for (const Slow& x : slow_)
-    if (x.id != kGyroBias) factor->scale_row[x.id] = tail_row() + x.offset;
+  factor->bias_row.clear();
+  for (const Slow& x : slow_) {
+    if (x.id == kGyroBias) continue;
+    (x.id >= kBiasIds ? factor->bias_row[x.id - kBiasIds] : factor->scale_row[x.id]) = tail_row() + x.offset;
+  }
   factor->compute(H_, s_.opt.observability_eps);
   factor->clock_index.clear();
   const Eigen::VectorXd x = factor->solve_columns(b_);
@@ -202,6 +223,8 @@ bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
     const int row = tail_row() + x_s.offset;
     if (x_s.id == kGyroBias) {
       s_.gyro.b = x.segment<3>(row);
+    } else if (x_s.id >= kBiasIds) {
+      s_.scales.scale(x_s.id - kBiasIds).beta = x[row];
     } else {
       s_.scales.scale(x_s.id).kappa = x[row];
     }
@@ -216,8 +239,9 @@ void LinearWindowSolver::marginalise_front() {
   H_ = std::move(m.H);
   b_ = std::move(m.b);
   for (const Slow& x : slow_) {
-    const double var = x.id == kGyroBias ? gyro_bias_step_variance(s_.opt, s_.knots.dt_s)
-                                         : doppler_scale_step_variance(s_.opt, s_.knots.dt_s);
+    const double var = x.id == kGyroBias   ? gyro_bias_step_variance(s_.opt, s_.knots.dt_s)
+                       : x.id >= kBiasIds ? doppler_bias_step_variance(s_.opt, s_.knots.dt_s)
+                                          : doppler_scale_step_variance(s_.opt, s_.knots.dt_s);
     if (var > 0.0) diffuse_block(&H_, &b_, tail_row() + x.offset, x.size, var);
   }
 }

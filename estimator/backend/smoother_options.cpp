@@ -49,6 +49,12 @@ const io::Fields<SmootherOptions>& SmootherOptions::fields() {
       .value("doppler_scale_reference", &S::doppler_scale_reference, "", "radar whose scale is held at 0; -1: none", ge(-1))
       .value("doppler_scale_prior_sigma", &S::doppler_scale_prior_sigma, "", "prior on each scale error around 0; 0: none", ge(0))
       .value("doppler_scale_random_walk", &S::doppler_scale_random_walk, "1/sqrt(s)", "the scales' drift; 0: constants", ge(0))
+      .value("estimate_doppler_biases", &S::estimate_doppler_biases, "", "estimate each radar's Doppler bias")
+      .value("doppler_bias_prior_sigma", &S::doppler_bias_prior_sigma, "m/s", "prior on each bias around 0; 0: none", ge(0))
+      .value("doppler_bias_random_walk", &S::doppler_bias_random_walk, "m/s/sqrt(s)", "the biases' drift; 0: constants", ge(0))
+      .rule("estimate_doppler_biases",
+            [](const S& o) { return !o.estimate_doppler_biases || o.weights == SmootherWeights::kCovariance; },
+            "needs weights: covariance (the bias's prior is in m/s)")
       .rule("estimate_doppler_scales",
             [](const S& o) { return !o.estimate_doppler_scales || o.weights == SmootherWeights::kCovariance; },
             "needs weights: covariance (the scale's prior is in absolute units)")

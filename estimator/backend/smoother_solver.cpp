@@ -169,17 +169,18 @@ Vec3 WindowFactor::gyro_bias_sigma() const {
 }
 
 std::vector<char> WindowFactor::slow_mask() const {
-  if (gyro_bias_row < 0 && scale_row.empty()) return {};
+  if (gyro_bias_row < 0 && scale_row.empty() && bias_row.empty()) return {};
   std::vector<char> m(n, 0);
   if (gyro_bias_row >= 0)
     for (int c = 0; c < 3; ++c) m[gyro_bias_row + c] = 1;
   for (const auto& [radar, row] : scale_row) m[row] = 1;
+  for (const auto& [radar, row] : bias_row) m[row] = 1;
   return m;
 }
 
-double WindowFactor::doppler_scale_sigma(int radar) const {
-  auto f = scale_row.find(radar);
-  if (f == scale_row.end()) return nan();
+double WindowFactor::row_sigma(const std::map<int, int>& rows, int key) const {
+  auto f = rows.find(key);
+  if (f == rows.end()) return nan();
   Eigen::MatrixXd e = Eigen::MatrixXd::Zero(n, 1);
   e(f->second, 0) = 1.0;
   if (!determined(e.col(0))) return nan();
@@ -188,6 +189,10 @@ double WindowFactor::doppler_scale_sigma(int radar) const {
 
 double doppler_scale_step_variance(const SmootherOptions& opt, double dt_s) {
   return opt.doppler_scale_random_walk * opt.doppler_scale_random_walk * dt_s;
+}
+
+double doppler_bias_step_variance(const SmootherOptions& opt, double dt_s) {
+  return opt.doppler_bias_random_walk * opt.doppler_bias_random_walk * dt_s;
 }
 
 double gyro_bias_step_variance(const SmootherOptions& opt, double dt_s) {

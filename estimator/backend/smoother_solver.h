@@ -46,6 +46,7 @@ struct WindowFactor {
   std::map<int, int> clock_index;  // clock id -> its row, for the offsets estimated
   int gyro_bias_row = -1;          // first of the gyro bias's 3 rows; -1: not in the window
   std::map<int, int> scale_row;    // radar -> the row of its Doppler scale (kappa)
+  std::map<int, int> bias_row;     // radar -> the row of its Doppler bias (beta)
                                    //   (set both before compute: they border the group)
   Eigen::MatrixXd gathered_;       // refactor()'s copy of a group's block, kept for its storage
   struct Border {
@@ -66,8 +67,10 @@ struct WindowFactor {
   double offset_sigma_ns(int clock_id) const;
   // 1-sigma of each gyro bias component; NaN when it is not in the factor or unobserved.
   Vec3 gyro_bias_sigma() const;
-  // 1-sigma of radar's kappa; NaN when it is not in the factor or unobserved.
-  double doppler_scale_sigma(int radar) const;
+  // 1-sigma of radar's kappa (beta); NaN when it is not in the factor or unobserved.
+  double doppler_scale_sigma(int radar) const { return row_sigma(scale_row, radar); }
+  double doppler_bias_sigma(int radar) const { return row_sigma(bias_row, radar); }
+  double row_sigma(const std::map<int, int>& rows, int key) const;
   // Rows of the slow states (gyro bias, scales): the border of a group.
   std::vector<char> slow_mask() const;
 };
@@ -87,8 +90,9 @@ double smoothness_weight(const SmootherOptions& opt, double dt_s, bool angular);
 
 // Variance the gyro bias gains while one knot leaves the window: q_b^2 dt.
 double gyro_bias_step_variance(const SmootherOptions& opt, double dt_s);
-// The same for a Doppler scale's kappa.
+// The same for a Doppler scale's kappa and a Doppler bias's beta.
 double doppler_scale_step_variance(const SmootherOptions& opt, double dt_s);
+double doppler_bias_step_variance(const SmootherOptions& opt, double dt_s);
 
 struct SolveMode {
   bool flush = false;         // end of data: nothing may be held back

@@ -159,14 +159,20 @@ void EstimatorSummary::print(std::ostream& os) const {
        << " deg +- " << y.sigma * 180.0 / M_PI << " deg (" << (y.applied ? "applied" : "not determined well enough to apply")
        << ")\n";
   for (const auto& d : doppler_scales) {
-    os << "  radar " << d.radar << ": Doppler scale error ";
+    os << "  radar " << d.radar << ":" << std::setprecision(3);
     if (d.sigma == 0.0) {
-      os << "0 (the reference)\n";
+      os << " Doppler scale error 0 (the reference)";
     } else if (std::isfinite(d.scale)) {
-      os << "found " << std::setprecision(3) << 100.0 * d.scale << " % +- " << 100.0 * d.sigma << " %\n";
-    } else {
-      os << "not observed (sigma " << std::setprecision(3) << 100.0 * d.sigma << " %, the prior's)\n";
+      os << " Doppler scale error found " << 100.0 * d.scale << " % +- " << 100.0 * d.sigma << " %";
+    } else if (std::isfinite(d.sigma)) {
+      os << " Doppler scale error not observed (sigma " << 100.0 * d.sigma << " %, the prior's)";
     }
+    if (std::isfinite(d.bias)) {
+      os << (std::isnan(d.sigma) ? "" : ";") << " Doppler bias found " << d.bias << " +- " << d.bias_sigma << " m/s";
+    } else if (std::isfinite(d.bias_sigma)) {
+      os << (std::isnan(d.sigma) ? "" : ";") << " Doppler bias not observed (sigma " << d.bias_sigma << " m/s)";
+    }
+    os << "\n";
   }
   for (const auto& o : time_offsets)
     os << "  " << o.sensor << ": clock offset estimated " << std::setprecision(4) << 1e-6 * o.offset_ns << " ms +- "

@@ -488,10 +488,12 @@ EstimatorSummary Pipeline::summary() const {
     if (so.estimate_time_offsets && camera_)
       s.time_offsets.push_back({"camera", smoother_->camera_time_offset_ns(), smoother_->camera_time_offset_sigma_ns()});
     s.doppler_scales.clear();
-    if (so.estimate_doppler_scales)
-      for (std::size_t k = 0; k < radars_.size(); ++k)
-        s.doppler_scales.push_back({radars_[k].name, smoother_->doppler_scale(static_cast<int>(k)),
-                                    smoother_->doppler_scale_sigma(static_cast<int>(k))});
+    if (so.estimate_doppler_scales || so.estimate_doppler_biases)
+      for (std::size_t k = 0; k < radars_.size(); ++k) {
+        const int i = static_cast<int>(k);
+        s.doppler_scales.push_back({radars_[k].name, smoother_->doppler_scale(i), smoother_->doppler_scale_sigma(i),
+                                    smoother_->doppler_bias(i), smoother_->doppler_bias_sigma(i)});
+      }
     if (so.estimate_radar_time_offsets)
       for (std::size_t k = 0; k < radars_.size(); ++k)
         if (static_cast<int>(k) != so.reference_radar)

@@ -264,7 +264,8 @@ pyb::dict summary_dict(const est::EstimatorSummary& s) {
   d["time_offsets"] = offsets;
   d["mount_yaw"] = yaws;
   for (const auto& c : s.doppler_scales)
-    scales.append(pyb::dict(pyb::arg("radar") = c.radar, pyb::arg("scale") = c.scale, pyb::arg("sigma") = c.sigma));
+    scales.append(pyb::dict(pyb::arg("radar") = c.radar, pyb::arg("scale") = c.scale, pyb::arg("sigma") = c.sigma,
+                            pyb::arg("bias") = c.bias, pyb::arg("bias_sigma") = c.bias_sigma));
   d["doppler_scales"] = scales;
   d["twist_samples"] = s.twist_samples;
   const auto& m = s.smoother;

@@ -17,6 +17,9 @@ struct RadarVelocityMeasurement {
   Vec3 v_S = Vec3::Zero();        // m/s, the radar's velocity in its own frame S
   Mat3 cov = Mat3::Identity();    // (m/s)^2
   Pose T_B_S;                     // radar extrinsic
+  // What a Doppler bias b does to v_S (the scan's least-squares fit of d_i = -h_i^T v + b gives
+  // v_S - b g, g = (sum h h^T / s^2)^-1 sum h / s^2 over its inliers); 0: not known.
+  Vec3 bias_gain = Vec3::Zero();
 };
 
 // w_C of the camera at stamp t. With R_BC = I it is w_B directly.

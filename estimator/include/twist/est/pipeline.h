@@ -128,10 +128,11 @@ struct EstimatorSummary {
   std::vector<FoundOffset> time_offsets;        // clock offsets the smoother estimated
   struct FoundScale {
     std::string radar;
-    double scale = 0, sigma = 0;  // its Doppler reads (1 + scale) x the range rate; NaN scale:
-                                  //   not observed; sigma 0: the reference (held at 0)
+    double scale = 0, sigma = 0;  // its Doppler reads (1 + scale) d + bias; NaN scale: not
+                                  //   observed (or not estimated); sigma 0: the reference (held)
+    double bias = 0, bias_sigma = 0;  // m/s, the same (NaN: not estimated or not observed)
   };
-  std::vector<FoundScale> doppler_scales;       // smoother.estimate_doppler_scales: per radar
+  std::vector<FoundScale> doppler_scales;       // smoother.estimate_doppler_scales or _biases: per radar
   struct FoundYaw {
     std::string radar;
     double yaw = 0;      // rad: the mount's yaw error found (true = stated * Rz(yaw)); NaN: none

@@ -135,7 +135,8 @@ RadarEgoResult estimate_radar_velocity_lsq(const RadarScan& scan, const RadarCal
                                            const RadarEgoOptions& opt = {});
 
 // The smoother's measurements of a scan the front-end solved (result.ok), stamped on the radar's
-// clock. Loosely coupled: v_S with the front-end's covariance. Tightly coupled: each inlier
+// clock. Loosely coupled: v_S with the front-end's covariance, and the bias gain of its inliers
+// (what a Doppler bias does to v_S: RadarVelocityMeasurement::bias_gain). Tightly coupled: each inlier
 // detection a residual of its own, d_i = -h_i^T v_S, with s_i = radar_residual_sigma at the
 // front-end's v_S (vz = 0 where unobservable); empty points when the scan has no inlier. A
 // folded scan (result.doppler_max > 0) gives each Doppler on the branch nearest -h_i^T v_S.

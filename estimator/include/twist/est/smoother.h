@@ -28,7 +28,10 @@
 // state kappa = 1 / (1 + s) in its velocity (or Doppler) residuals, r = L (kappa v_S^ - ...)
 // (both stay affine in the states, so the linear solver stays exact), with the prior
 // N(1, doppler_scale_prior_sigma^2) and the walk like the bias's. Two radars that see the same
-// v_B observe the ratio of their scales; a lever arm in rotation observes each absolutely.
+// v_B observe the ratio of their scales; a lever arm in rotation observes each absolutely. With
+// estimate_doppler_biases each radar has beta = kappa b too, b its Doppler bias: a scan's fit
+// then reads v_S^ = (1 + s) v_S - b g (g = bias_gain, mostly along the boresight), a Doppler
+// (1 + s) d + b; two radars with different boresights tell b from v_B.
 //
 // Streaming: add measurements (in time order per stream; anything older than the window is
 // refused), call update() when update_due(), take_output() for samples at the output rate once
@@ -110,6 +113,10 @@ struct SmootherOptions {
                                          //   pulls the common scale up: +14.6% on nuScenes)
   double doppler_scale_prior_sigma = 0.02;   // prior on each scale error around 0 (2%); 0: none
   double doppler_scale_random_walk = 0.0;    // 1/sqrt(s), the scales' drift; 0: constants
+  bool estimate_doppler_biases = false;  // estimate each radar's Doppler bias (every radar: with
+                                         //   two boresights the biases are told from v_B)
+  double doppler_bias_prior_sigma = 0.1;     // m/s, prior on each bias around 0; 0: none
+  double doppler_bias_random_walk = 0.0;     // m/s/sqrt(s), the biases' drift; 0: constants
 
   // True when the problem is linear in the knots (direct solve, exact marginalisation).
   bool linear() const {
@@ -210,6 +217,9 @@ class FixedLagSmoother {
   // below half the prior's. The reference radar's is 0 with sigma 0 (held).
   double doppler_scale(int radar) const;
   double doppler_scale_sigma(int radar) const;
+  // Its Doppler bias b (m/s: it reads (1 + s) d + b) and 1-sigma, NaN likewise (no reference).
+  double doppler_bias(int radar) const;
+  double doppler_bias_sigma(int radar) const;
 
   const SmootherOptions& options() const;
   const SmootherStats& stats() const;

@@ -36,11 +36,12 @@ struct SegmentTime {
 // zero columns for the others. Returns an empty string, or why the covariance is unusable.
 std::string whitening_3d(const Vec3& value, const Mat3& cov, Eigen::Matrix<double, -1, 3>* L);
 
-// r = L (kappa v_S^ - R_SB (v_B + w_B x t_BS)); L as from whitening_3d (or weight * I). With
-// `scale` a last block holds kappa = 1 / (1 + s), s the radar's Doppler scale error; else 1.
+// r = L (kappa v_S^ + beta g - R_SB (v_B + w_B x t_BS)); L as from whitening_3d (or weight * I),
+// g = m.bias_gain. With `scale` a block after the offset holds kappa = 1 / (1 + s), s the radar's
+// Doppler scale error (else 1); with `bias` a last one beta = kappa b, b its Doppler bias (else 0).
 ceres::CostFunction* make_radar_velocity_cost(const RadarVelocityMeasurement& m,
                                               const Eigen::Matrix<double, -1, 3>& L,
-                                              const SegmentTime& seg, bool scale = false);
+                                              const SegmentTime& seg, bool scale = false, bool bias = false);
 // r = L (w_C^ - R_CB w_B).
 ceres::CostFunction* make_angular_velocity_cost(const AngularVelocityMeasurement& m,
                                                 const Eigen::Matrix<double, -1, 3>& L,
@@ -48,10 +49,11 @@ ceres::CostFunction* make_angular_velocity_cost(const AngularVelocityMeasurement
 // r = L (w_S^ - R_SB w_B - b_g): a gyro sample given as w_C = w_S, R_BC = R_BS.
 ceres::CostFunction* make_gyro_cost(const AngularVelocityMeasurement& m,
                                     const Eigen::Matrix<double, -1, 3>& L, const SegmentTime& seg);
-// r = (kappa d + h^T R_SB (v_B + w_B x t_BS)) / sigma, h = p / |p|; kappa a last block with
-// `scale`, else 1 (as in the radar velocity).
+// r = (kappa d - beta + h^T R_SB (v_B + w_B x t_BS)) / sigma, h = p / |p|; kappa and beta
+// blocks with `scale` and `bias` as in the radar velocity.
 ceres::CostFunction* make_doppler_cost(const Vec3& p, double doppler, double sigma,
-                                       const Pose& T_B_S, const SegmentTime& seg, bool scale = false);
+                                       const Pose& T_B_S, const SegmentTime& seg, bool scale = false,
+                                       bool bias = false);
 // r = (n^T B(x) w_C + rho n^T A(x) v_C - s) / sigma.
 ceres::CostFunction* make_normal_flow_cost(const NormalFlowObservation& f, const Pose& T_B_C,
                                            const SegmentTime& seg);
