@@ -158,20 +158,22 @@ TEST(EndToEnd, UrbanFlipAt25RadPerSecondTheGyroHalvesTheAngularError) {
 // scale, and the front radar is the speed standard). Radar 1 is the side radar yawed 60 deg. Its
 // sigma falls as 1 / sqrt(T): 0.04-0.07% after 4 s (5 of 15 runs of road, urban dji and room
 // flip then missed 0.1%, the worst by 0.17%), 0.015-0.044% after 12 s, where 8 of 8 runs were
-// within 0.06%. This is the worst of those (seed 2).
+// within 0.06%. This is the worst of those (seed 2). The side radar also reads 0.05 m/s too
+// receding (a Doppler bias), estimated with the scale and found within 4 of its sigmas.
 TEST(EndToEnd, TwoRadarsTheOnePercentDopplerScaleErrorIsFoundWithinATenthOfAPercent) {
   const fs::path dir = twist::test::temp_dir("e2e_two_radars");
   std::ofstream(dir / "gen.yaml")
       << "events: false\n"
          "radars:\n"
          "  - {name: front, T_B_S: {q_xyzw: [0, 0, 0, 1], t: [0, 0, 0]}}\n"
-         "  - {name: side, T_B_S: {q_xyzw: [0, 0, 0.5, 0.8660254037844386], t: [0, 0.3, 0.1]}, doppler_scale: 0.01}\n";
+         "  - {name: side, T_B_S: {q_xyzw: [0, 0, 0.5, 0.8660254037844386], t: [0, 0.3, 0.1]}, doppler_scale: 0.01, "
+         "doppler_bias: 0.05}\n";
   ASSERT_EQ(run_tool("twist-gen -q --scene road --profile road --duration 12 --seed 2 --noise realistic --config " +
                          (dir / "gen.yaml").string() + " --out " + (dir / "seq").string(),
                      dir / "gen.log"),
             0)
       << slurp(dir / "gen.log");
-  std::ofstream(dir / "est.yaml") << "smoother: {estimate_doppler_scales: true}\n";
+  std::ofstream(dir / "est.yaml") << "smoother: {estimate_doppler_scales: true, estimate_doppler_biases: true}\n";
   ASSERT_EQ(run_tool("twist-estimate --seq " + (dir / "seq").string() + " --out " + (dir / "est").string() +
                          " --config " + (dir / "est.yaml").string(),
                      dir / "est.log"),
@@ -183,10 +185,13 @@ TEST(EndToEnd, TwoRadarsTheOnePercentDopplerScaleErrorIsFoundWithinATenthOfAPerc
   const auto p = log.find(key);
   ASSERT_NE(p, std::string::npos) << log;
   std::istringstream in(log.substr(p + key.size()));
-  double pct = 0, sigma_pct = 0;
-  std::string unit, pm;
-  in >> pct >> unit >> pm >> sigma_pct;
-  std::cout << "side radar: Doppler scale " << pct << " % +- " << sigma_pct << " % (true 1 %)\n";
+  double pct = 0, sigma_pct = 0, bias = 0, sigma_bias = 0;
+  std::string unit, pm, w1, w2, w3;
+  in >> pct >> unit >> pm >> sigma_pct >> unit >> w1 >> w2 >> w3 >> bias >> pm >> sigma_bias;
+  ASSERT_EQ(w1 + " " + w2 + " " + w3, "Doppler bias found") << log;
+  std::cout << "side radar: Doppler scale " << pct << " % +- " << sigma_pct << " % (true 1 %), bias " << bias
+            << " +- " << sigma_bias << " m/s (true 0.05)\n";
   EXPECT_LT(std::abs(pct - 1.0), 0.1);
   EXPECT_LT(std::abs(pct - 1.0), 4.0 * sigma_pct);
+  EXPECT_LT(std::abs(bias - 0.05), 4.0 * sigma_bias);
 }

@@ -131,6 +131,33 @@ TEST(RadarEgo, ExactScan2DMarksVzUnobservable) {
   }
 }
 
+TEST(RadarEgo, BiasGainPredictsWhatADopplerBiasDoesToTheFit) {
+  // Every Doppler 0.07 m/s too receding: the fit is v - b g exactly, g the measurement's bias
+  // gain (3-D and planar); an unsolved scan has none.
+  for (bool planar : {false, true}) {
+    std::mt19937_64 rng(planar ? 12 : 11);
+    ScanSpec spec;
+    spec.planar = planar;
+    const auto pts = make_points(spec, rng);
+    const Vec3 v = planar ? Vec3(6.0, -1.5, 0.0) : Vec3(6.0, -1.5, 0.7);
+    RadarScan s = make_scan(pts, v, 0.0, {}, rng);
+    const double b = 0.07;
+    for (double& d : s.doppler) d += b;
+    const RadarCalibration c = calib(0.05, planar ? 2 : 3);
+    const auto r = estimate_radar_velocity(s, c, {}, 5);
+    ASSERT_TRUE(r.ok) << r.reason;
+    ASSERT_EQ(r.num_inliers, 200);
+    const RadarVelocityMeasurement m = velocity_measurement(s, r, c);
+    const int n = planar ? 2 : 3;
+    EXPECT_LT((r.v_S.head(n) + b * m.bias_gain.head(n) - v.head(n)).norm(), 1e-9) << planar;
+    EXPECT_GT(m.bias_gain.x(), 1.0);  // a forward cone: mostly along the boresight, 1 / cos
+    if (planar) EXPECT_EQ(m.bias_gain.z(), 0.0);
+    RadarEgoResult bad = r;
+    bad.ok = false;
+    EXPECT_EQ(velocity_measurement(s, bad, c).bias_gain, Vec3::Zero());
+  }
+}
+
 TEST(RadarEgo, PlainLeastSquaresExactOnCleanScan) {
   std::mt19937_64 rng(3);
   const auto pts = make_points({}, rng);

@@ -950,6 +950,13 @@ TEST(Smoother, DopplerScaleOptionsRefuseWhatTheyCannotDo) {
   o.weights = SmootherWeights::kFixed;
   EXPECT_NE(o.validate().find("weights: covariance"), std::string::npos) << o.validate();
   o.weights = SmootherWeights::kCovariance;
+  SmootherOptions b;
+  b.estimate_doppler_biases = true;
+  b.weights = SmootherWeights::kFixed;
+  EXPECT_NE(b.validate().find("estimate_doppler_biases"), std::string::npos) << b.validate();
+  b.weights = SmootherWeights::kCovariance;
+  b.doppler_bias_prior_sigma = -0.1;
+  EXPECT_NE(b.validate().find("doppler_bias_prior_sigma"), std::string::npos) << b.validate();
   o.doppler_scale_reference = -2;
   EXPECT_NE(o.validate().find("doppler_scale_reference"), std::string::npos) << o.validate();
   o.doppler_scale_reference = 0;
@@ -958,6 +965,8 @@ TEST(Smoother, DopplerScaleOptionsRefuseWhatTheyCannotDo) {
   FixedLagSmoother s(off);
   EXPECT_TRUE(std::isnan(s.doppler_scale(0)));
   EXPECT_TRUE(std::isnan(s.doppler_scale_sigma(0)));
+  EXPECT_TRUE(std::isnan(s.doppler_bias(0)));
+  EXPECT_TRUE(std::isnan(s.doppler_bias_sigma(0)));
 }
 
 TEST(Smoother, PlanarRadarLeavesVzNaN) {
