@@ -1045,6 +1045,44 @@ TEST(Smoother, CameraClockOffsetRecoveredAgainstTheGyro) {
   }
 }
 
+TEST(Smoother, ImuClockOffsetRecoveredAgainstTheCamera) {
+  // The IMU stamps its samples 4 ms late (a sample stamped t happened at t - 4 ms), stated as 0;
+  // the camera's clock is held (known). w_B seen by both gives the offset through the angular
+  // acceleration: within 0.5 ms and 3 of its sigmas, in 4 s.
+  SmootherOptions o;
+  o.estimate_imu_time_offset = true;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  su.gyro_bias = Vec3::Zero();
+  su.imu_offset = -4 * kMs;
+  FixedLagSmoother s(o);
+  const Truth truth = sine_truth();
+  const RunResult r = run(s, truth, su, 0, 4 * kNsPerS);
+  const double est = s.imu_time_offset_ns(), sig = s.imu_time_offset_sigma_ns();
+  std::cout << "imu offset " << est * 1e-6 << " ms (sigma " << sig * 1e-6 << " ms), true -4 ms\n";
+  ASSERT_TRUE(std::isfinite(sig));
+  EXPECT_NEAR(est, -4e6, 0.5e6);
+  EXPECT_LT(std::abs(est + 4e6), 3.0 * sig + 1e4);
+  EXPECT_EQ(s.camera_time_offset_ns(), 0.0);  // not estimated
+  EXPECT_LT(errors(r.out, truth, kNsPerS).mean_w, r.front_err_w);
+}
+
+TEST(Smoother, ImuAndCameraClocksBothFreeWithNothingElseStayHeld) {
+  // One radar at the origin sees no w_B: camera and IMU agree with each other whatever their
+  // common offset, so neither is estimated (held at the initial values, sigma NaN).
+  SmootherOptions o;
+  o.estimate_imu_time_offset = true;
+  o.estimate_time_offsets = true;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  FixedLagSmoother s(o);
+  s.set_imu_time_offset(1 * kMs);
+  run(s, sine_truth(), su, 0, 1 * kNsPerS);
+  EXPECT_EQ(s.imu_time_offset_ns(), 1e6);
+  EXPECT_TRUE(std::isnan(s.imu_time_offset_sigma_ns()));
+  EXPECT_TRUE(std::isnan(s.camera_time_offset_sigma_ns()));
+}
+
 TEST(Smoother, SecondRadarClockOffsetRecovered) {
   // Radar 1 stamps its scans 3 ms early; radar 0 is the time base and both see v_B (through
   // their lever arms): the offset shows through the linear acceleration.

@@ -299,6 +299,8 @@ void FixedLagSmoother::set_imu_time_offset(TimeNs offset_ns) {
 double FixedLagSmoother::camera_time_offset_ns() const { return impl_->offset_ns(kCameraClock); }
 double FixedLagSmoother::radar_time_offset_ns(int radar) const { return impl_->offset_ns(radar_clock(radar)); }
 double FixedLagSmoother::camera_time_offset_sigma_ns() const { return impl_->offset_sigma_ns(kCameraClock); }
+double FixedLagSmoother::imu_time_offset_ns() const { return impl_->offset_ns(kImuClock); }
+double FixedLagSmoother::imu_time_offset_sigma_ns() const { return impl_->offset_sigma_ns(kImuClock); }
 double FixedLagSmoother::radar_time_offset_sigma_ns(int radar) const {
   return impl_->offset_sigma_ns(radar_clock(radar));
 }

@@ -338,8 +338,10 @@ std::vector<Term> CeresWindowSolver::build_terms(bool flush) {
 
 // Structural observability of a clock offset against the radar time base. The camera's: its
 // angular velocities must be compared with w_B seen on the radar clock (radars at two
-// different mounts) or on the IMU's (held), or its normal flows with v_B from the radar. A radar's: another radar
-// must see the same v_B.
+// different mounts) or on the IMU's (held), or its normal flows with v_B from the radar. The
+// IMU's: its w_B likewise against the radars', or the camera's on a clock that is held or tied
+// to the radars by flows (camera and IMU free with nothing else would only fix their
+// difference). A radar's: another radar must see the same v_B.
 bool CeresWindowSolver::offset_observable(int id) const {
   std::vector<Vec3> arms;
   bool flows = false, camera = false, radar_other = false, radar_self = false, gyro = false;
@@ -359,7 +361,12 @@ bool CeresWindowSolver::offset_observable(int id) const {
     for (const auto& a : arms) known |= (a - t).norm() < 1e-6;
     if (!known) arms.push_back(t);
   }
-  if (id == kCameraClock) return camera && (gyro || arms.size() >= 2 || (flows && !arms.empty()));
+  const Clock* imu = s_.clocks.find(kImuClock);
+  const Clock* cam = s_.clocks.find(kCameraClock);
+  const bool imu_free = imu && imu->free, cam_free = cam && cam->free;
+  const bool cam_tied = flows && !arms.empty();
+  if (id == kCameraClock) return camera && ((gyro && !imu_free) || arms.size() >= 2 || cam_tied);
+  if (id == kImuClock) return gyro && (arms.size() >= 2 || (camera && (!cam_free || cam_tied)));
   return radar_self && radar_other;
 }
 

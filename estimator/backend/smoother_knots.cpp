@@ -11,6 +11,7 @@ TimeNs ceil_div(TimeNs a, TimeNs b) { return -floor_div(-a, b); }
 
 ClockSet::ClockSet(const SmootherOptions& opt)
     : camera_free_(opt.estimate_time_offsets),
+      imu_free_(opt.estimate_imu_time_offset),
       radars_free_(opt.estimate_radar_time_offsets),
       reference_radar_(opt.reference_radar) {}
 
@@ -18,9 +19,8 @@ Clock& ClockSet::clock(int id) {
   auto it = clocks_.find(id);
   if (it == clocks_.end()) {
     Clock c;
-    // The reference radar's clock is the time base: estimating it too would leave a gauge. The
-    // IMU's is held at its stated offset.
-    c.free = id == kImuClock      ? false
+    // The reference radar's clock is the time base: estimating it too would leave a gauge.
+    c.free = id == kImuClock      ? imu_free_
              : id == kCameraClock ? camera_free_
                                   : radars_free_ && id != radar_clock(reference_radar_);
     it = clocks_.emplace(id, c).first;

@@ -64,6 +64,7 @@ class ClockSet {
 
  private:
   bool camera_free_ = false;
+  bool imu_free_ = false;
   bool radars_free_ = false;
   int reference_radar_ = 0;
   std::map<int, Clock> clocks_;

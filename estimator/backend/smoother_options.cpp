@@ -28,6 +28,7 @@ const io::Fields<SmootherOptions>& SmootherOptions::fields() {
       .value("jerk_noise_angular", &S::jerk_noise_angular, "rad/s^3/sqrt(Hz)", "white-jerk prior on w_B; 0: none", ge(0))
       .value("estimate_time_offsets", &S::estimate_time_offsets, "", "estimate the camera clock offset")
       .value("estimate_radar_time_offsets", &S::estimate_radar_time_offsets, "", "also those of the radars")
+      .value("estimate_imu_time_offset", &S::estimate_imu_time_offset, "", "also the IMU's")
       .value("reference_radar", &S::reference_radar, "", "its clock is the time base", ge(0))
       .time("time_offset_prior_sigma_ns", &S::time_offset_prior_sigma_ns, "prior on an estimated offset", gt(0))
       .value("tightly_coupled", &S::tightly_coupled, "", "Doppler and normal-flow residuals")

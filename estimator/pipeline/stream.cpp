@@ -487,6 +487,8 @@ EstimatorSummary Pipeline::summary() const {
     const SmootherOptions& so = options_.smoother;
     if (so.estimate_time_offsets && camera_)
       s.time_offsets.push_back({"camera", smoother_->camera_time_offset_ns(), smoother_->camera_time_offset_sigma_ns()});
+    if (so.estimate_imu_time_offset && imu_)
+      s.time_offsets.push_back({"imu", smoother_->imu_time_offset_ns(), smoother_->imu_time_offset_sigma_ns()});
     s.doppler_scales.clear();
     if (so.estimate_doppler_scales || so.estimate_doppler_biases)
       for (std::size_t k = 0; k < radars_.size(); ++k) {

@@ -79,6 +79,8 @@ struct SmootherOptions {
   bool estimate_time_offsets = false;    // estimate the camera clock offset (radar clock = base);
                                          //   held until observable: 2 radar mounts, or flows + radar
   bool estimate_radar_time_offsets = false;  // also those of the radars but the reference one
+  bool estimate_imu_time_offset = false; // also the IMU's: held until observable, against the
+                                         //   camera on a held clock or two radar mounts
   int reference_radar = 0;               // its clock is the time base when offsets are estimated
   TimeNs time_offset_prior_sigma_ns = 10'000'000;  // prior on an estimated offset around its initial value
   bool tightly_coupled = false;          // accept Doppler and normal-flow residuals
@@ -120,7 +122,7 @@ struct SmootherOptions {
 
   // True when the problem is linear in the knots (direct solve, exact marginalisation).
   bool linear() const {
-    return !estimate_time_offsets && !estimate_radar_time_offsets && !tightly_coupled &&
+    return !estimate_time_offsets && !estimate_radar_time_offsets && !estimate_imu_time_offset && !tightly_coupled &&
            loss == SmootherLoss::kNone;  // the Doppler scales keep it linear (kappa form)
   }
   static const io::Fields<SmootherOptions>& fields();  // YAML keys, units, comments, checks
@@ -183,6 +185,8 @@ class FixedLagSmoother {
   double radar_time_offset_ns(int radar) const;
   double camera_time_offset_sigma_ns() const;    // NaN when not estimated
   double radar_time_offset_sigma_ns(int radar) const;
+  double imu_time_offset_ns() const;
+  double imu_time_offset_sigma_ns() const;
 
   Admission add(const RadarVelocityMeasurement& m);
   Admission add(const AngularVelocityMeasurement& m);
