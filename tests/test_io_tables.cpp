@@ -452,6 +452,25 @@ TEST_F(IoBadCsv, WrongColumnCount) {
   expect_error([&] { io::read_imu_csv(f); }, f, "3", "expected 7 columns, found 6");
 }
 
+TEST_F(IoBadCsv, ImuReaderStreamsTheGoodRowsThenNamesTheBadLine) {
+  // Streamed, the rows before the bad one come out as read_imu_csv would give them, then the
+  // error names the line; nothing after it is invented.
+  const auto f = dir / "imu.csv";
+  write_text(f, "t_ns,wx,wy,wz,ax,ay,az\n10,0.1,0.2,0.3,1,2,9.8\n20,0,0,0,0,0,0\n15,0,0,0,0,0,0\n");
+  io::ImuReader r(f);
+  ImuSample m;
+  ASSERT_TRUE(r.read(m));
+  EXPECT_EQ(m.t, 10);
+  EXPECT_EQ(m.gyro, Vec3(0.1, 0.2, 0.3));
+  EXPECT_EQ(m.acc, Vec3(1, 2, 9.8));
+  ASSERT_TRUE(r.read(m));
+  EXPECT_EQ(m.t, 20);
+  expect_error([&] { r.read(m); }, f, "4", "rows must be sorted by time");
+  write_text(f, "t_ns,wx,wy,wz,ax,ay,az\n");
+  io::ImuReader empty(f);
+  EXPECT_FALSE(empty.read(m));
+}
+
 TEST_F(IoBadCsv, UnknownColumn) {
   const auto f = dir / "imu.csv";
   write_text(f, "t_ns,wx,wy,wz,ax,ay,az,temp\n");

@@ -201,15 +201,30 @@ std::vector<RadarScan> read_radar_csv(const fs::path& file, const std::vector<Ra
   return scans;
 }
 
+struct ImuReader::Impl {
+  explicit Impl(const fs::path& file) : rows(file, kImuHeader, Order::kIncreasing) {}
+  RowReader rows;
+};
+
+ImuReader::ImuReader(const fs::path& file) : impl_(std::make_unique<Impl>(file)) {}
+ImuReader::~ImuReader() = default;
+ImuReader::ImuReader(ImuReader&&) noexcept = default;
+ImuReader& ImuReader::operator=(ImuReader&&) noexcept = default;
+
+bool ImuReader::read(ImuSample& out) {
+  TimeNs t = 0;
+  if (!impl_->rows.next(t)) return false;
+  const LineReader& r = impl_->rows.line();
+  out.t = t;
+  out.gyro = vec3(r, 1);
+  out.acc = vec3(r, 4);
+  return true;
+}
+
 std::vector<ImuSample> read_imu_csv(const fs::path& file) {
   std::vector<ImuSample> out;
-  read_rows(file, kImuHeader, Order::kIncreasing, [&](const LineReader& r, TimeNs t) {
-    ImuSample m;
-    m.t = t;
-    m.gyro = vec3(r, 1);
-    m.acc = vec3(r, 4);
-    out.push_back(m);
-  });
+  ImuReader r(file);
+  for (ImuSample m; r.read(m);) out.push_back(m);
   return out;
 }
 

@@ -351,19 +351,25 @@ EstimatorSummary run_estimator(const fs::path& sequence_dir, const EstimatorOpti
     events.emplace(paths.events, info.camera->width, info.camera->height,
                    io::EventFileOptions{opt.events_format, opt.events_camera});
   }
-  std::vector<ImuSample> imu;
-  std::size_t imu_next = 0;
+  // Streamed like the radar: the first sample read ahead, so that a header-only imu.csv is no IMU.
+  std::optional<io::ImuReader> imu;
+  ImuSample imu_first;
+  bool imu_pending = false;
   if (opt.use_imu && !paths.imu.empty()) {
     if (!info.imu) throw InputError(paths.yaml.string(), "", "imu.csv exists but sequence.yaml defines no imu");
-    imu = io::read_imu_csv(paths.imu);  // small: 200 Hz is 40 MB an hour
+    imu.emplace(paths.imu);
+    imu_pending = imu->read(imu_first);
   }
   SequenceStreams in;
   in.name = paths.dir.string();
-  if (!imu.empty()) {
+  if (imu_pending) {
     in.imu = [&](ImuSample& s) {
-      if (imu_next == imu.size()) return false;
-      s = imu[imu_next++];
-      return true;
+      if (imu_pending) {
+        s = imu_first;
+        imu_pending = false;
+        return true;
+      }
+      return imu->read(s);
     };
     in.imu_name = paths.imu.string();
   }

@@ -164,7 +164,7 @@ void Pipeline::collect_angular() {
     for (const auto& pm : efe_->take_flow_patches()) smoother_->add(pm);
   }
   for (const auto& e : efe_->take_estimates()) {
-    if (!camera_started_) release_radar(e.t + cam_offset_);
+    if (!camera_started_) release_held(e.t + cam_offset_);
     front_ang_.push_back(e);
     ++sum_.angular_estimates;
     w_latest_ = e.value;
@@ -173,7 +173,7 @@ void Pipeline::collect_angular() {
     if (smoother_ && !tight_) smoother_->add(efe_->angular_measurement(e));
     camera_started_ = true;
   }
-  if (camera_started_) release_radar(std::numeric_limits<TimeNs>::max());
+  if (camera_started_) release_held(std::numeric_limits<TimeNs>::max());
 }
 
 // A radar measurement's stamp on the body clock: its stamp plus its radar's time_offset_ns, as
@@ -195,7 +195,7 @@ void Pipeline::add_radar(RadarVelocityMeasurement m) {
     return;
   }
   held_radar_.push_back(std::move(m));
-  release_radar(body_time(held_radar_.back()) - hold_span());
+  release_held(body_time(held_radar_.back()) - hold_span());
 }
 
 // A gyro sample as the smoother takes it: an axis at the full scale is clipped, its value a
@@ -226,12 +226,12 @@ void Pipeline::add_gyro(const ImuSample& s) {
     return;
   }
   held_gyro_.push_back(m);
-  release_radar(held_gyro_.back().t + imu_->time_offset_ns - hold_span());
+  release_held(held_gyro_.back().t + imu_->time_offset_ns - hold_span());
 }
 
 // Hands the held radar measurements and gyro samples at or before body time up_to to the
 // smoother, oldest first.
-void Pipeline::release_radar(TimeNs up_to) {
+void Pipeline::release_held(TimeNs up_to) {
   while (!held_radar_.empty() && body_time(held_radar_.front()) <= up_to) {
     smoother_->add(held_radar_.front());
     held_radar_.pop_front();
@@ -399,7 +399,7 @@ void Pipeline::finish() {
     collect_angular();
     sum_.events_seconds += seconds_since(t0);
   }
-  if (smoother_) release_radar(std::numeric_limits<TimeNs>::max());
+  if (smoother_) release_held(std::numeric_limits<TimeNs>::max());
   drain_smoother(true);
 }
 

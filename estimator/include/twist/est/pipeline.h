@@ -239,7 +239,7 @@ class Pipeline {
   void add_radar(RadarVelocityMeasurement m);
   void add_gyro(const ImuSample& s);  // the gyro samples wait the same way
   bool holding() const;
-  void release_radar(TimeNs up_to);  // up_to on the body clock; the radar's and the gyro's
+  void release_held(TimeNs up_to);  // up_to on the body clock; the radar's and the gyro's
   TimeNs body_time(const RadarVelocityMeasurement& m) const;
   TimeNs hold_span() const;
 

@@ -71,6 +71,21 @@ class TableWriter {
 
 // --- imu.csv: t_ns,wx,wy,wz,ax,ay,az ----------------------------------------------------------
 std::vector<ImuSample> read_imu_csv(const fs::path& file);
+
+// imu.csv sample by sample, as read_imu_csv gives them (a recording of any length streams).
+class ImuReader {
+ public:
+  explicit ImuReader(const fs::path& file);
+  ~ImuReader();
+  ImuReader(ImuReader&&) noexcept;
+  ImuReader& operator=(ImuReader&&) noexcept;
+  // The next sample; false when none is left. Throws InputError as read_imu_csv.
+  bool read(ImuSample& out);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 void write_imu_csv(const fs::path& file, const std::vector<ImuSample>& imu);
 
 // --- groundtruth.csv: t_ns,px,py,pz,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz ------------------------------
