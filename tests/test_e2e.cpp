@@ -157,7 +157,7 @@ TEST(EndToEnd, UrbanFlipAt25RadPerSecondTheGyroHalvesTheAngularError) {
 // scene, realistic radar noise (no camera: the ratio of both radars' speeds is what tells the
 // scale, and the front radar is the speed standard). Radar 1 is the side radar yawed 60 deg. Its
 // sigma falls as 1 / sqrt(T): 0.04-0.07% after 4 s (5 of 15 runs of road, urban dji and room
-// flip then missed 0.1%, the worst by 0.17%), 0.015-0.044% after 12 s, where 8 of 8 runs were
+// flip then missed 0.1%, the worst by 0.17%), 0.013-0.044% after 12 s, where 10 of 10 runs were
 // within 0.06%. This is the worst of those (seed 2). The side radar also reads 0.05 m/s too
 // receding (a Doppler bias), estimated with the scale and found within 4 of its sigmas.
 TEST(EndToEnd, TwoRadarsTheOnePercentDopplerScaleErrorIsFoundWithinATenthOfAPercent) {
