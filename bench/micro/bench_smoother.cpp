@@ -5,7 +5,9 @@
 // the nonlinear ones (clock offset, tight Doppler, tight normal flow), and the estimator's
 // default (a Cauchy loss, solved by IRLS) with the camera and with one radar alone (then the
 // pipeline adds a weak zero prior on w_B per knot, as here); and that default with a 200 Hz gyro
-// (its bias a slow state), with the camera and with the radar alone.
+// (its bias a slow state), with the camera and with the radar alone; and that default with two
+// radars, without and with a Doppler scale and bias state per radar (radar 1 reads 1% fast and
+// 0.05 m/s high).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -40,7 +42,9 @@ enum Mode {
   kRobust = 4,
   kRobustRadarOnly = 5,
   kRobustGyro = 6,
-  kRobustRadarGyro = 7
+  kRobustRadarGyro = 7,
+  kRobustTwoRadars = 8,
+  kRobustDopplerErrors = 9
 };
 
 struct Feeder {
@@ -55,7 +59,8 @@ struct Feeder {
 
   explicit Feeder(Mode m) : mode(m) {
     radars.push_back(Pose{Quat::Identity(), Vec3(0.4, 0.5, 0.0)});
-    if (m == kOffset) radars.push_back(Pose{Quat(Eigen::AngleAxisd(0.5, Vec3::UnitZ())), Vec3(-0.4, -0.5, 0.3)});
+    if (m == kOffset || m >= kRobustTwoRadars)
+      radars.push_back(Pose{Quat(Eigen::AngleAxisd(0.5, Vec3::UnitZ())), Vec3(-0.4, -0.5, 0.3)});
   }
 
   // Adds every measurement stamped before t_end, in time order.
@@ -119,6 +124,8 @@ struct Feeder {
     m.radar = k;
     m.T_B_S = T;
     m.v_S = vS + 0.01 * Vec3(N(rng), N(rng), N(rng));
+    m.bias_gain = Vec3(1.05, 0.03, -0.02);
+    if (k == 1 && mode >= kRobustTwoRadars) m.v_S = 1.01 * vS - 0.05 * m.bias_gain + 0.01 * Vec3(N(rng), N(rng), N(rng));
     m.cov = Mat3::Identity() * 1e-4;
     s.add(m);
   }
@@ -152,6 +159,7 @@ SmootherOptions options_for(Mode m, int window) {
   o.estimate_time_offsets = m == kOffset;
   o.tightly_coupled = m == kTightDoppler || m == kTightFlow;
   if (m == kTightDoppler || m >= kRobust) o.loss = SmootherLoss::kCauchy;
+  o.estimate_doppler_scales = o.estimate_doppler_biases = m == kRobustDopplerErrors;
   return o;
 }
 
@@ -187,6 +195,8 @@ BENCHMARK(BM_SmootherUpdate)
     ->Args({kRobustRadarOnly, 20})
     ->Args({kRobustGyro, 20})
     ->Args({kRobustRadarGyro, 20})
+    ->Args({kRobustTwoRadars, 20})
+    ->Args({kRobustDopplerErrors, 20})
     ->Unit(benchmark::kMillisecond);
 
 // A whole 10 s sequence end to end (adds, updates when due, outputs at 200 Hz, final flush):
@@ -218,6 +228,8 @@ BENCHMARK(BM_SmootherSequence)
     ->Arg(kRobustRadarOnly)
     ->Arg(kRobustGyro)
     ->Arg(kRobustRadarGyro)
+    ->Arg(kRobustTwoRadars)
+    ->Arg(kRobustDopplerErrors)
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace
