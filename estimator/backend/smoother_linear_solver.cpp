@@ -10,11 +10,11 @@
 //
 // Layout: knot k's v_B at rows 6 (k - first_active) + 0..2, its w_B at + 3..5; after the knots
 // the slow states in order of arrival: the gyro bias (3 rows) once a gyro sample has come, a
-// radar's Doppler scale kappa and bias beta (1 row each) once that radar's first velocity has. Each leaving knot
-// diffuses them by their random walks (diffuse_block) over everything H holds, the window's own
-// data included: the Ceres solver diffuses its marginalisation prior only. The two differ by the
-// walk over one window (gyro: 1e-4 rad/s^2/sqrt(Hz) over 0.4 s, 6e-5 rad/s), far below the
-// bias's own sigma.
+// radar's Doppler scale kappa and bias beta (1 row each) once that radar's first velocity has.
+// Each leaving knot diffuses them by their random walks (diffuse_block) over everything H
+// holds, the window's own data included: the Ceres solver diffuses its marginalisation prior
+// only. The two differ by the walk over one window (gyro: 1e-4 rad/s^2/sqrt(Hz) over 0.4 s,
+// 6e-5 rad/s), far below the bias's own sigma.
 #include <ceres/ceres.h>
 
 #include "smoother_solver.h"
