@@ -22,9 +22,9 @@ namespace {
 
 constexpr TimeNs kMs = 1'000'000;
 
-// Ground truth v_B(t), w_B(t).
+// Ground truth v_B(t), w_B(t), and their time derivatives (for the accelerometer).
 struct Truth {
-  std::function<Vec3(TimeNs)> v, w;
+  std::function<Vec3(TimeNs)> v, w, dv, dw;
 };
 
 // A random spline on the smoother's own knot grid (knot k at k dt): the smoother's model
@@ -41,7 +41,8 @@ Truth spline_truth(TimeNs dt, TimeNs t_end, std::uint32_t seed) {
     sv->push_back(v);
     sw->push_back(w);
   }
-  return {[sv](TimeNs t) { return sv->value(t); }, [sw](TimeNs t) { return sw->value(t); }};
+  return {[sv](TimeNs t) { return sv->value(t); }, [sw](TimeNs t) { return sw->value(t); },
+          [sv](TimeNs t) { return sv->derivative(t); }, [sw](TimeNs t) { return sw->derivative(t); }};
 }
 
 // Smooth agile motion that no spline represents exactly.
@@ -54,7 +55,15 @@ Truth sine_truth() {
     const double t = ns_to_s(tn);
     return Vec3(1.2 * std::sin(2.7 * t + 1.0), 0.9 * std::sin(1.9 * t), 1.5 * std::cos(2.3 * t));
   };
-  return {v, w};
+  auto dv = [](TimeNs tn) {
+    const double t = ns_to_s(tn);
+    return Vec3(4.2 * std::cos(2.1 * t), -1.95 * std::sin(1.3 * t + 0.4), 2.4 * std::cos(3.0 * t));
+  };
+  auto dw = [](TimeNs tn) {
+    const double t = ns_to_s(tn);
+    return Vec3(3.24 * std::cos(2.7 * t + 1.0), 1.71 * std::cos(1.9 * t), -3.45 * std::sin(2.3 * t));
+  };
+  return {v, w, dv, dw};
 }
 
 struct Radar {
@@ -84,6 +93,12 @@ struct Scenario {
   double gyro_outliers = 0.0; // fraction replaced by gross errors
   double gyro_range = 0.0;    // rad/s: components beyond it saturate (fed as NaN); 0: none
   TimeNs imu_offset = 0;      // a gyro sample stamped t happened at t + imu_offset
+  bool accel = false;         // an accelerometer sample after each gyro sample
+  double sigma_a = 0.057;     // m/s^2 per axis and sample (4e-3 m/s^2/sqrt(Hz) at 200 Hz)
+  Vec3 accel_bias = Vec3(0.1, -0.15, 0.08);  // m/s^2
+  Vec3 t_BS = Vec3(0.05, -0.02, 0.03);       // IMU lever arm, m
+  Quat q_W_B0 = Quat(Eigen::AngleAxisd(0.3, Vec3(1.0, -0.5, 0.2).normalized()));  // attitude at t0
+  TimeNs radar_gap_begin = -1, radar_gap_end = -1;  // no radar scans in [begin, end)
   bool noise = true;
   std::uint32_t seed = 1;
 };
@@ -112,6 +127,12 @@ RunResult run(FixedLagSmoother& s, const Truth& truth, const Scenario& su, TimeN
   TimeNs tr = t_begin, tc = t_begin + 1'234'567 + su.camera_offset, tg = t_begin + 321'000;
   Vec3 bias = su.gyro_bias;
   constexpr TimeNs kNone = std::numeric_limits<TimeNs>::max();
+  // The attitude the accelerometer's gravity needs, integrated as the smoother does (trapezoid
+  // on the gyro's instants), so that exact data are exact for it.
+  Mat3 R_WB = su.q_W_B0.toRotationMatrix();
+  Vec3 w_prev = Vec3::Zero();
+  bool have_prev = false;
+  TimeNs t_prev = 0;
   while (tr <= t_end || (cp > 0 && tc <= cam_end) || (gp > 0 && tg <= t_end)) {
     const TimeNs next_r = tr <= t_end ? tr : kNone;
     const TimeNs next_c = cp > 0 && tc <= cam_end ? tc : kNone;
@@ -128,10 +149,31 @@ RunResult run(FixedLagSmoother& s, const Truth& truth, const Scenario& su, TimeN
         if (su.gyro_range > 0 && std::abs(m.w_S[i]) >= su.gyro_range) m.w_S[i] = nan();
       EXPECT_TRUE(s.add(m).accepted);
       ++res.n_gyro;
+      if (su.accel) {
+        const Vec3 w = truth.w(tg);
+        if (have_prev) {
+          const Vec3 th = 0.5 * (w_prev + w) * ns_to_s(tg - t_prev);
+          if (th.norm() > 0) R_WB = R_WB * Eigen::AngleAxisd(th.norm(), th.normalized()).toRotationMatrix();
+        }
+        have_prev = true;
+        t_prev = tg;
+        w_prev = w;
+        const Vec3 g_B = R_WB.transpose() * Vec3(0.0, 0.0, -9.81);
+        const Vec3& p = su.t_BS;
+        const Vec3 v = truth.v(tg), dv = truth.dv(tg), dw = truth.dw(tg);
+        AccelMeasurement a;
+        a.t = m.t;
+        a.T_B_S = Pose{Quat(su.R_BS), p};
+        a.a_S = su.R_BS.transpose() * (dv + w.cross(v) + dw.cross(p) + w.cross(w.cross(p)) - g_B) + su.accel_bias;
+        if (su.noise) a.a_S += su.sigma_a * Vec3(N(rng), N(rng), N(rng));
+        a.cov = Mat3::Identity() * su.sigma_a * su.sigma_a;
+        const Admission ad = s.add(a);
+        EXPECT_TRUE(ad.accepted) << ad.reason;
+      }
       bias += su.gyro_walk * std::sqrt(ns_to_s(gp)) * Vec3(N(rng), N(rng), N(rng));
       tg += gp;
     } else if (next_r <= next_c) {
-      for (std::size_t k = 0; k < su.radars.size(); ++k) {
+      for (std::size_t k = 0; k < su.radars.size() && !(tr >= su.radar_gap_begin && tr < su.radar_gap_end); ++k) {
         const Radar& r = su.radars[k];
         RadarVelocityMeasurement m;
         m.t = tr;
@@ -639,6 +681,129 @@ TEST(Smoother, GyroBiasOfFiveHundredthsRecoveredWithinFiveThousandthsInTwoSecond
   }
 }
 
+TEST(Smoother, AccelerometerRecoversTheSplineItsBiasAndGravityExactly) {
+  // Exact data: radar, camera, gyro and accelerometer (with a bias, a lever arm, the body tilted
+  // and tumbling). Every solver returns the spline, the accelerometer bias and gravity in B (the
+  // attitude integrated as the smoother does, a trapezoid on the gyro's instants).
+  SmootherOptions o = exact_options();
+  o.gyro_bias_prior_sigma = 0.0;
+  o.gyro_bias_random_walk = 0.0;
+  o.accel_bias_prior_sigma = 0.0;
+  o.accel_bias_random_walk = 0.0;
+  o.gravity_prior_sigma = 1e3;
+  o.gravity_random_walk = 0.0;
+  const Truth truth = spline_truth(o.knot_spacing_ns, 2 * kNsPerS, 31);
+  Scenario su;
+  su.noise = false;
+  su.radar_hz = 100.0;
+  su.gyro_hz = 200.0;
+  su.gyro_bias = Vec3::Zero();  // the integrated attitude then is the truth's
+  su.accel = true;
+  for (const auto& [name, opt] : solver_variants(o)) {
+    FixedLagSmoother s(opt);
+    const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
+    EXPECT_EQ(s.stats().accel_samples, r.n_gyro) << name;
+    // From 0.5 s: before the body has turned, gravity and the bias are nearly one direction of
+    // the data, and the weak gravity prior (sigma 1e3) still moves the first outputs (2e-5 m/s).
+    const Errors e = errors(r.out, truth, kNsPerS / 2);
+    EXPECT_LT(e.max_v, 1e-6) << name;
+    EXPECT_LT(e.max_w, 1e-6) << name;
+    EXPECT_LT((s.accel_bias() - su.accel_bias).norm(), 1e-6) << name << ": " << s.accel_bias().transpose() << " sigma " << s.accel_bias_sigma().transpose();
+    // Gravity in B at the last gyro sample, from the same trapezoid integration.
+    Mat3 R = su.q_W_B0.toRotationMatrix();
+    const TimeNs gp = s_to_ns(1.0 / su.gyro_hz);
+    TimeNs t = 321'000;
+    for (; t + gp <= 2 * kNsPerS; t += gp) {
+      const Vec3 th = 0.5 * (truth.w(t) + truth.w(t + gp)) * ns_to_s(gp);
+      R = R * Eigen::AngleAxisd(th.norm(), th.normalized()).toRotationMatrix();
+    }
+    const Vec3 g_true = R.transpose() * Vec3(0, 0, -9.81);
+    EXPECT_LT((s.gravity_body() - g_true).norm(), 1e-6) << name << ": " << s.gravity_body().transpose() << " vs "
+                                                       << g_true.transpose();
+  }
+}
+
+TEST(Smoother, AccelerometerCarriesTheLinearVelocityThroughARadarGap) {
+  // The radar stops for 1 s (3 s to 4 s); camera, gyro and a realistic accelerometer go on
+  // (ADIS16448: 4e-3 m/s^2/sqrt(Hz), a 0.1-0.15 m/s^2 bias). The white noise alone integrates to
+  // 4e-3 m/s over the 1 s. The bias and gravity come from the radar's v_B (0.05 m/s at 20 Hz)
+  // against the accelerometer as the body turns: after 1 s they were 0.07-0.1 m/s^2 off (a
+  // 1 s gap then cost 0.17 m/s, at 1.8 sigmas); 3 s give about (3)^1.5 = 5 times better, some
+  // 0.02 m/s^2. Gravity in B rests on the attitude the gyro carries: its bias error, ~1e-3 rad/s
+  // integrated over 4 s, turns gravity by 4e-3 rad, 0.04 m/s^2. Budget over the 1 s gap: 0.004
+  // + 0.02 + 0.04 ~ 0.06 m/s; bound 0.1 m/s, and 4 of its own sigmas. Without the
+  // accelerometer the spline bridges the gap on the jerk prior alone (0.75 m/s off).
+  SmootherOptions o;
+  Scenario su;
+  su.gyro_hz = 200.0;
+  su.accel = true;
+  su.radar_gap_begin = 3 * kNsPerS;
+  su.radar_gap_end = 4 * kNsPerS;
+  const Truth truth = sine_truth();
+  FixedLagSmoother s(o);
+  const RunResult r = run(s, truth, su, 0, 5 * kNsPerS);
+  double worst = 0, worst_sigmas = 0;
+  int n = 0;
+  for (const auto& e : r.out) {
+    if (e.t < su.radar_gap_begin || e.t >= su.radar_gap_end) continue;
+    const Vec3 err = e.v - truth.v(e.t);
+    ASSERT_TRUE(err.allFinite()) << e.t;
+    worst = std::max(worst, err.norm());
+    for (int c = 0; c < 3; ++c) worst_sigmas = std::max(worst_sigmas, std::abs(err[c]) / std::sqrt(e.cov(c, c)));
+    ++n;
+  }
+  std::cout << "radar gap with the accelerometer: worst |v error| " << worst << " m/s (" << worst_sigmas
+            << " sigmas), accelerometer bias " << s.accel_bias().transpose() << " (true "
+            << su.accel_bias.transpose() << ")\n";
+  EXPECT_GT(n, 150);
+  EXPECT_LT(worst, 0.1);
+  EXPECT_LT(worst_sigmas, 4.0);
+  Scenario without = su;
+  without.accel = false;
+  FixedLagSmoother s2(o);
+  const RunResult r2 = run(s2, truth, without, 0, 5 * kNsPerS);
+  double worst2 = 0;
+  for (const auto& e : r2.out)
+    if (e.t >= su.radar_gap_begin && e.t < su.radar_gap_end && e.v.allFinite())
+      worst2 = std::max(worst2, (e.v - truth.v(e.t)).norm());
+  std::cout << "radar gap without it: worst |v error| " << worst2 << " m/s\n";
+  EXPECT_GT(worst2, 5.0 * worst);
+}
+
+TEST(Smoother, RefusesAccelerometerSamplesWithoutTheirGyroSample) {
+  SmootherOptions o;
+  FixedLagSmoother s(o);
+  AccelMeasurement a;
+  a.t = 1000;
+  a.a_S = Vec3(0, 0, 9.81);
+  a.cov = Mat3::Identity() * 1e-3;
+  Admission ad = s.add(a);
+  EXPECT_FALSE(ad.accepted);
+  EXPECT_NE(ad.reason.find("no gyro sample of its instant"), std::string::npos) << ad.reason;
+  GyroMeasurement g;
+  g.t = 1000;
+  g.w_S = Vec3(0.1, nan(), 0.0);  // saturated y
+  g.cov = Mat3::Identity() * 1e-5;
+  ASSERT_TRUE(s.add(g).accepted);
+  ad = s.add(a);
+  EXPECT_FALSE(ad.accepted);
+  EXPECT_NE(ad.reason.find("saturated"), std::string::npos) << ad.reason;
+  g.t = 6000;
+  g.w_S = Vec3(0.1, 0.2, 0.0);
+  ASSERT_TRUE(s.add(g).accepted);
+  a.t = 6000;
+  a.cov(1, 1) = -1.0;
+  ad = s.add(a);
+  EXPECT_FALSE(ad.accepted);
+  EXPECT_NE(ad.reason.find("accelerometer at t=6000"), std::string::npos) << ad.reason;
+  a.cov = Mat3::Identity() * 1e-3;
+  a.a_S.x() = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(s.add(a).accepted);
+  a.a_S.x() = 0.0;
+  EXPECT_TRUE(s.add(a).accepted);
+  EXPECT_EQ(s.stats().accel_samples, 1);
+}
+
 TEST(Smoother, GyroCarriesTheAngularVelocityThroughACameraGap) {
   // The camera stops at 1 s (sky, a still phase); the gyro goes on. Camera alone, the spline
   // cannot bridge 1.5 s (AngularGapLongerThanTheSplineBridgesIsNaN); with the gyro, w_B stays
@@ -833,18 +998,23 @@ TEST(Smoother, DopplerScaleOfOnePercentRecoveredWithinATenthOfAPercent) {
 
 TEST(Smoother, DopplerBiasesAndScaleRecoveredExactly) {
   // Exact data, no priors: both radars read a Doppler bias (0.04, -0.03 m/s), radar 1 also 1%
-  // fast. Two boresights tell the biases from v_B; every solver returns all three.
+  // fast. Two boresights tell the biases from v_B; every solver returns all three. A gyro (its
+  // bias too) makes 7 slow rows, more than a knot's 6: the linear solver's shift of them past a
+  // new knot once overlapped itself and corrupted them.
   SmootherOptions o = exact_options();
   o.estimate_doppler_scales = true;
   o.estimate_doppler_biases = true;
   o.doppler_scale_prior_sigma = 0.0;
   o.doppler_bias_prior_sigma = 0.0;
+  o.gyro_bias_prior_sigma = 0.0;
+  o.gyro_bias_random_walk = 0.0;
   const Truth truth = spline_truth(o.knot_spacing_ns, 2 * kNsPerS, 29);
   Scenario su = two_radars(0.01);
   su.radars[0].bias = 0.04;
   su.radars[1].bias = -0.03;
   su.noise = false;
   su.radar_hz = 100.0;
+  su.gyro_hz = 200.0;
   for (const auto& [name, opt] : solver_variants(o)) {
     FixedLagSmoother s(opt);
     const RunResult r = run(s, truth, su, 0, 2 * kNsPerS);
@@ -854,6 +1024,7 @@ TEST(Smoother, DopplerBiasesAndScaleRecoveredExactly) {
     EXPECT_NEAR(s.doppler_bias(0), 0.04, 1e-8) << name;
     EXPECT_NEAR(s.doppler_bias(1), -0.03, 1e-8) << name;
     EXPECT_TRUE(std::isfinite(s.doppler_bias_sigma(0))) << name;
+    EXPECT_LT((s.gyro_bias() - su.gyro_bias).norm(), 1e-8) << name;
   }
 }
 

@@ -126,6 +126,30 @@ TEST(SmootherCosts, RadarVelocityWithDopplerScaleValueAndJacobians) {
   expect_jacobians_ok(*both, p);
 }
 
+TEST(SmootherCosts, AccelValueAndJacobians) {
+  // At the truth (the spline's v, dv/dt, dw/dt; w^ the spline's w) the residual is zero.
+  Fixture f;
+  AccelMeasurement m;
+  m.t = f.t_stamp;
+  m.T_B_S = random_pose(f.rng);
+  const TimeNs tau = f.tau();
+  const Vec3 v = f.v.value(tau), dv = f.v.derivative(tau), w = f.w.value(tau), dw = f.w.derivative(tau);
+  const Mat3 R_rB = Eigen::AngleAxisd(0.7, Vec3(0.3, -1.0, 0.4).normalized()).toRotationMatrix();
+  Vec3 ba(0.1, -0.2, 0.05), g(1.0, -2.0, -9.5);
+  const Vec3& p = m.T_B_S.t;
+  m.a_S = m.T_B_S.R().transpose() * (dv + w.cross(v) + dw.cross(p) + w.cross(w.cross(p)) - R_rB.transpose() * g) + ba;
+  Eigen::Matrix<double, -1, 3> L;
+  ASSERT_EQ(whitening_3d(m.a_S, Mat3::Identity() * 4e-3, &L), "");
+  std::unique_ptr<ceres::CostFunction> cost(make_accel_cost(m, L, f.st(), w, R_rB));
+  auto q = f.params(true);
+  q.push_back(ba.data());
+  q.push_back(g.data());
+  Eigen::Vector3d r;
+  ASSERT_TRUE(cost->Evaluate(q.data(), r.data(), nullptr));
+  EXPECT_LT(r.norm(), 1e-9);
+  expect_jacobians_ok(*cost, q);
+}
+
 TEST(SmootherCosts, DopplerWithScaleAndBiasValueAndJacobians) {
   // A detection read as (1 + s) d + b: zero at kappa = 1 / (1 + s), beta = kappa b.
   Fixture f;

@@ -24,6 +24,7 @@
 #include <deque>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 #include "smoother_admission.h"
@@ -44,6 +45,7 @@ struct FixedLagSmoother::Impl {
   ClockSet clocks;
   Knots knots;
   GyroBias gyro;
+  AccelStates accel;
   DopplerScales scales;
   std::unique_ptr<WindowSolver> solver;
   TimeNs out_period = 0;  // 0: no output
@@ -67,7 +69,7 @@ struct FixedLagSmoother::Impl {
       throw std::invalid_argument("smoother options: " + bad);
     out_period = opt.output_rate_hz > 0 ? std::max<TimeNs>(1, s_to_ns(1.0 / opt.output_rate_hz)) : 0;
     update_period = opt.update_rate_hz > 0 ? s_to_ns(1.0 / opt.update_rate_hz) : 0;
-    const WindowState state{opt, stats, clocks, knots, gyro, scales};
+    const WindowState state{opt, stats, clocks, knots, gyro, accel, scales};
     solver = opt.linear() ? make_linear_solver(state) : make_ceres_solver(state);
   }
 
@@ -84,9 +86,50 @@ struct FixedLagSmoother::Impl {
     TimeNs seg = 0;
     if (Admission a = admit(m.t, clock_of(m), &seg); !a) return a;
     Item item = make_item(m, std::move(L));
+    if constexpr (std::is_same_v<Measurement, AccelMeasurement>) {
+      item.w_hat = accel.w_B;
+      item.R_rB = accel.R_rB;
+      if (!accel.used) {
+        // Gravity's prior mean: the specific force of a still IMU, -a_S, turned into r.
+        accel.g = -(accel.R_rB * (m.T_B_S.R() * m.a_S));
+        for (int i = 0; i < 3; ++i)
+          if (!std::isfinite(accel.g[i])) accel.g[i] = 0.0;
+      }
+      accel.used = true;
+    }
     accepted_count(stats, item.kind) += count;
     solver->add(std::move(item), seg);
+    if constexpr (std::is_same_v<Measurement, GyroMeasurement>) integrate(m);
     return {};
+  }
+
+  // The attitude R_rB at a gyro sample: R <- R Exp((w_prev + w) / 2 dt), w = R_BS (w_S - b_g)
+  // with the current bias estimate; r is B at the first sample since the start.
+  void integrate(const GyroMeasurement& m) {
+    const Vec3 w = m.R_BS * (m.w_S - gyro.b);
+    if (accel.have_gyro) {
+      const Vec3 th = 0.5 * (accel.w_B + w) * ns_to_s(m.t - accel.t_gyro);
+      if (th.allFinite() && th.norm() > 0.0)
+        accel.R_rB = accel.R_rB * Eigen::AngleAxisd(th.norm(), th.normalized()).toRotationMatrix();
+    }
+    accel.have_gyro = true;
+    accel.t_gyro = m.t;
+    accel.w_B = w;
+  }
+
+  // An accelerometer sample needs its instant's gyro sample (w_B and the attitude).
+  Admission add_accel(const AccelMeasurement& m) {
+    std::string why;
+    if (!accel.have_gyro || accel.t_gyro != m.t) {
+      why = "accelerometer at t=" + std::to_string(m.t) + " ns: no gyro sample of its instant came before it";
+    } else if (!accel.w_B.allFinite()) {
+      why = "accelerometer at t=" + std::to_string(m.t) + " ns: its gyro sample is saturated (w_B unknown)";
+    }
+    if (!why.empty()) {
+      ++stats.rejected_invalid;
+      return {false, why};
+    }
+    return add(m);
   }
 
   // Places a measurement stamped t on `clock_id` in the window; returns its segment or a refusal.
@@ -125,6 +168,9 @@ struct FixedLagSmoother::Impl {
     knots.clear();
     solver->reset();
     gyro.used = false;  // its estimate stays, the prior's mean after the gap
+    const Vec3 ba = accel.ba;
+    accel = AccelStates();  // the attitude starts again; the bias estimate stays
+    accel.ba = ba;
     newest_at_update = std::numeric_limits<TimeNs>::min();
   }
 
@@ -308,6 +354,7 @@ double FixedLagSmoother::radar_time_offset_sigma_ns(int radar) const {
 Admission FixedLagSmoother::add(const RadarVelocityMeasurement& m) { return impl_->add(m); }
 Admission FixedLagSmoother::add(const AngularVelocityMeasurement& m) { return impl_->add(m); }
 Admission FixedLagSmoother::add(const GyroMeasurement& m) { return impl_->add(m); }
+Admission FixedLagSmoother::add(const AccelMeasurement& m) { return impl_->add_accel(m); }
 Admission FixedLagSmoother::add(const DopplerScanMeasurement& m) { return impl_->add(m); }
 Admission FixedLagSmoother::add(const NormalFlowPatchMeasurement& m) { return impl_->add(m); }
 
@@ -346,6 +393,22 @@ Vec3 FixedLagSmoother::gyro_bias() const {
   for (int c = 0; c < 3; ++c)
     if (!(sd[c] < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd[c]))) b[c] = nan();
   return b;
+}
+Vec3 FixedLagSmoother::accel_bias_sigma() const {
+  return impl_->has_estimate ? impl_->factor.accel_bias_sigma() : Vec3::Constant(nan());
+}
+Vec3 FixedLagSmoother::accel_bias() const {
+  const Vec3 sd = accel_bias_sigma();
+  const double prior = impl_->opt.accel_bias_prior_sigma;
+  Vec3 b = impl_->accel.ba;
+  for (int c = 0; c < 3; ++c)
+    if (!(sd[c] < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd[c]))) b[c] = nan();
+  return b;
+}
+Vec3 FixedLagSmoother::gravity_body() const {
+  const AccelStates& a = impl_->accel;
+  if (!a.used || !impl_->has_estimate) return Vec3::Constant(nan());
+  return a.R_rB.transpose() * a.g;
 }
 double FixedLagSmoother::doppler_scale_sigma(int radar) const { return impl_->doppler_scale_sigma(radar); }
 // b = beta / kappa; sigma_b ~ sigma_beta / kappa.

@@ -117,6 +117,13 @@ std::string check(const GyroMeasurement& m, const SmootherOptions&, Whitening* L
   return "";
 }
 
+std::string check(const AccelMeasurement& m, const SmootherOptions&, Whitening* L, long* count) {
+  if (auto p = pose_problem(m.T_B_S); !p.empty()) return "accelerometer: " + p;
+  if (auto why = whitening_3d(m.a_S, m.cov, L); !why.empty()) return "accelerometer" + at(m.t) + ": " + why;
+  *count = 1;
+  return "";
+}
+
 std::string check(const DopplerScanMeasurement& m, const SmootherOptions& opt, Whitening*, long* count) {
   if (!opt.tightly_coupled) return "Doppler detections are residuals only with tightly_coupled: true";
   if (!radar_index_ok(m.radar)) return radar_index_problem(m.radar);
@@ -137,6 +144,7 @@ std::string check(const NormalFlowPatchMeasurement& m, const SmootherOptions& op
 int clock_of(const RadarVelocityMeasurement& m) { return radar_clock(m.radar); }
 int clock_of(const AngularVelocityMeasurement&) { return kCameraClock; }
 int clock_of(const GyroMeasurement&) { return kImuClock; }
+int clock_of(const AccelMeasurement&) { return kImuClock; }
 int clock_of(const DopplerScanMeasurement& m) { return radar_clock(m.radar); }
 int clock_of(const NormalFlowPatchMeasurement&) { return kCameraClock; }
 
@@ -161,6 +169,12 @@ Item make_item(const GyroMeasurement& m, Whitening&& L) {
   it.L = std::move(L);
   return it;
 }
+Item make_item(const AccelMeasurement& m, Whitening&& L) {
+  Item it = item_of(Kind::kAccel, m.t, clock_of(m));
+  it.accel = m;
+  it.L = std::move(L);
+  return it;
+}
 Item make_item(const DopplerScanMeasurement& m, Whitening&&) {
   Item it = item_of(Kind::kDoppler, m.t, clock_of(m));
   it.doppler = m;
@@ -177,6 +191,7 @@ long& accepted_count(SmootherStats& stats, Kind kind) {
     case Kind::kRadar: return stats.radar_velocities;
     case Kind::kAngular: return stats.angular_velocities;
     case Kind::kGyro: return stats.gyro_samples;
+    case Kind::kAccel: return stats.accel_samples;
     case Kind::kDoppler: return stats.doppler_detections;
     case Kind::kFlow: break;
   }

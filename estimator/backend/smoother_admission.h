@@ -14,7 +14,7 @@ namespace twist::est::detail {
 
 using Whitening = Eigen::Matrix<double, -1, 3>;
 
-enum class Kind { kRadar, kAngular, kGyro, kDoppler, kFlow };
+enum class Kind { kRadar, kAngular, kGyro, kAccel, kDoppler, kFlow };
 
 // A measurement that passed its checks, as the solvers keep it (the Ceres solver stores it for
 // relinearisation; the linear solver folds it into the normal equations at once).
@@ -26,6 +26,9 @@ struct Item {
   AngularVelocityMeasurement angular;  // kAngular; kGyro as w_C = w_S, R_BC = R_BS
   DopplerScanMeasurement doppler;
   NormalFlowPatchMeasurement flow;
+  AccelMeasurement accel;
+  Vec3 w_hat = Vec3::Zero();         // kAccel: the gyro's w_B at its instant
+  Mat3 R_rB = Mat3::Identity();      //   and the attitude it carries
   Whitening L;
   double rho = 0.0, rho0 = 0.0;  // patch inverse depth and its initial value
   bool rho_set = false;
@@ -39,6 +42,7 @@ struct Item {
 std::string check(const RadarVelocityMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 std::string check(const AngularVelocityMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 std::string check(const GyroMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
+std::string check(const AccelMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 std::string check(const DopplerScanMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 std::string check(const NormalFlowPatchMeasurement& m, const SmootherOptions& opt, Whitening* L, long* count);
 
@@ -46,6 +50,7 @@ std::string check(const NormalFlowPatchMeasurement& m, const SmootherOptions& op
 int clock_of(const RadarVelocityMeasurement& m);
 int clock_of(const AngularVelocityMeasurement& m);
 int clock_of(const GyroMeasurement& m);
+int clock_of(const AccelMeasurement& m);
 int clock_of(const DopplerScanMeasurement& m);
 int clock_of(const NormalFlowPatchMeasurement& m);
 
@@ -53,6 +58,7 @@ int clock_of(const NormalFlowPatchMeasurement& m);
 Item make_item(const RadarVelocityMeasurement& m, Whitening&& L);
 Item make_item(const AngularVelocityMeasurement& m, Whitening&& L);
 Item make_item(const GyroMeasurement& m, Whitening&& L);
+Item make_item(const AccelMeasurement& m, Whitening&& L);
 Item make_item(const DopplerScanMeasurement& m, Whitening&& L);
 Item make_item(const NormalFlowPatchMeasurement& m, Whitening&& L);
 

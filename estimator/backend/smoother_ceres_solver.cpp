@@ -65,6 +65,9 @@ class CeresWindowSolver final : public WindowSolver {
                      s_.opt.observability_eps, &prior_);
     diffuse_prior(&prior_, s_.gyro.data(), gyro_bias_step_variance(s_.opt, s_.knots.dt_s),
                   s_.opt.observability_eps);
+    diffuse_prior(&prior_, s_.accel.ba.data(), accel_bias_step_variance(s_.opt, s_.knots.dt_s),
+                  s_.opt.observability_eps);
+    diffuse_prior(&prior_, s_.accel.g.data(), gravity_step_variance(s_.opt, s_.knots.dt_s), s_.opt.observability_eps);
     for (auto& [radar, d] : s_.scales.all()) {
       diffuse_prior(&prior_, &d.kappa, doppler_scale_step_variance(s_.opt, s_.knots.dt_s), s_.opt.observability_eps);
       diffuse_prior(&prior_, &d.beta, doppler_bias_step_variance(s_.opt, s_.knots.dt_s), s_.opt.observability_eps);
@@ -80,6 +83,7 @@ class CeresWindowSolver final : public WindowSolver {
     prior_ = Prior();
     for (auto& [id, c] : s_.clocks.all()) c.in_prior = false;
     s_.gyro.in_prior = false;
+    s_.accel.in_prior = false;
     for (auto& [radar, d] : s_.scales.all()) d.in_prior = d.beta_in_prior = false;
   }
   TimeNs held_segment() const override { return held_segment_; }
@@ -94,6 +98,7 @@ class CeresWindowSolver final : public WindowSolver {
   void add_clock_priors();
   void add_gyro_bias_prior();
   void add_scale_priors();
+  void add_accel_priors();
   std::vector<Term> build_terms(bool flush);
   bool offset_observable(int id) const;
   void minimise(ceres::Problem& problem, const std::vector<double*>& free_clocks, bool settled);
@@ -216,6 +221,13 @@ void CeresWindowSolver::add_item_terms(Item& it, std::vector<Term>* terms) {
       push(make_gyro_cost(it.angular, it.L, st), bl, true);
       break;
     }
+    case Kind::kAccel: {
+      auto bl = blocks(true);
+      bl.push_back(s_.accel.ba.data());
+      bl.push_back(s_.accel.g.data());
+      push(make_accel_cost(it.accel, it.L, st, it.w_hat, it.R_rB), bl, true);
+      break;
+    }
     case Kind::kDoppler: {
       const auto& m = it.doppler;
       const bool scale = s_.scales.free(m.radar), bias = s_.scales.bias_free(m.radar);
@@ -300,6 +312,19 @@ void CeresWindowSolver::add_gyro_bias_prior() {
   }
 }
 
+// The accelerometer bias's prior N(b_0, sigma^2) and gravity's N(g_0, sigma_g^2) join with the
+// first accelerometer sample.
+void CeresWindowSolver::add_accel_priors() {
+  AccelStates& a = s_.accel;
+  if (a.in_prior) return;
+  bool used = false;
+  for (const auto& it : items_) used |= it.kind == Kind::kAccel;
+  if (!used) return;
+  if (s_.opt.accel_bias_prior_sigma > 0.0) append_prior(&prior_, a.ba.data(), 3, s_.opt.accel_bias_prior_sigma);
+  append_prior(&prior_, a.g.data(), 3, s_.opt.gravity_prior_sigma);
+  a.in_prior = true;
+}
+
 // A radar's Doppler scale prior N(1, sigma^2) on kappa, and its bias's N(0, sigma_b^2) on beta,
 // join with its first measurement.
 void CeresWindowSolver::add_scale_priors() {
@@ -325,6 +350,7 @@ std::vector<Term> CeresWindowSolver::build_terms(bool flush) {
   add_smoothness_terms(&terms);
   add_clock_priors();
   add_gyro_bias_prior();
+  add_accel_priors();
   add_scale_priors();
   if (!prior_.empty()) {
     Term t;
@@ -421,6 +447,8 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
   WindowFactor step;
   step.gyro_bias_row = factor->gyro_bias_row;
   step.scale_row = factor->scale_row;
+  step.accel_bias_row = factor->accel_bias_row;
+  step.gravity_row = factor->gravity_row;
   step.bias_row = factor->bias_row;
   for (int it = 0; it < std::max(1, s_.opt.max_iterations); ++it) {
     affine.normal_equations(x, loss_.get(), &H, &g);
@@ -448,6 +476,8 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
       }
     }
     if (factor->gyro_bias_row >= 0) s_.gyro.b += dx.segment<3>(factor->gyro_bias_row);
+    if (factor->accel_bias_row >= 0) s_.accel.ba += dx.segment<3>(factor->accel_bias_row);
+    if (factor->gravity_row >= 0) s_.accel.g += dx.segment<3>(factor->gravity_row);
     for (const auto& [radar, row] : factor->scale_row) s_.scales.scale(radar).kappa += dx[row];
     for (const auto& [radar, row] : factor->bias_row) s_.scales.scale(radar).beta += dx[row];
     ++s_.stats.solver_iterations;
@@ -499,12 +529,21 @@ std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFac
   if (factor) {
     factor->scale_row.clear();
     factor->bias_row.clear();
+    factor->accel_bias_row = factor->gravity_row = -1;
   }
   auto used = [this](const double* p) {
     for (const auto& t : terms_)
       if (std::find(t.blocks.begin(), t.blocks.end(), p) != t.blocks.end()) return true;
     return false;
   };
+  if (used(s_.accel.ba.data())) {
+    if (factor) factor->accel_bias_row = n;
+    index[s_.accel.ba.data()] = n;
+    n += 3;
+    if (factor) factor->gravity_row = n;
+    index[s_.accel.g.data()] = n;
+    n += 3;
+  }
   for (auto& [radar, d] : s_.scales.all()) {
     if (used(&d.kappa)) {
       if (factor) factor->scale_row[radar] = n;

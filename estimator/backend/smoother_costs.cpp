@@ -18,11 +18,17 @@ using Jac3 = Eigen::Map<Eigen::Matrix<double, -1, 3, Eigen::RowMajor>>;
 // Spline value and time derivative of one segment from its knot blocks:
 //   x = sum_j B_j(u) p_j,   dx/dt = (1 / dt) sum_j B'_j(u) p_j.
 struct SegmentEval {
-  Vec4 B, dB;  // dB already divided by dt
-  void weights(const SegmentTime& seg, double delta) {
+  Vec4 B, dB, ddB;  // dB, ddB already divided by dt, dt^2 (ddB: with second())
+  void weights(const SegmentTime& seg, double delta, bool second = false) {
     const double u = (seg.t_rel_s + delta) / seg.dt_s;
     B = Spline::basis(u, 0);
     dB = Spline::basis(u, 1) / seg.dt_s;
+    if (second) ddB = Spline::basis(u, 2) / (seg.dt_s * seg.dt_s);
+  }
+  Vec3 accel(double const* const* knots) const {
+    Vec3 x = Vec3::Zero();
+    for (int j = 0; j < kSplineOrder; ++j) x += ddB[j] * Eigen::Map<const Vec3>(knots[j]);
+    return x;
   }
   Vec3 value(double const* const* knots) const {
     Vec3 x = Vec3::Zero();
@@ -152,6 +158,63 @@ class AngularVelocityCost : public ceres::CostFunction {
   Mat3 R_CB_;
   SegmentTime seg_;
   bool bias_;
+};
+
+// Accelerometer, with w^ (the gyro's w_B at the sample) and R_rB (the attitude it carries) known:
+//   r = L (a_S^ - b_a - R_SB (dv/dt + w^ x v + dw/dt x p + w^ x (w^ x p) - R_rB^T g_r)),
+// p = t_BS. With [x]x the cross-product matrix (dw/dt x p = -[p]x dw/dt):
+//   dr/dv_j = -L R_SB (B'_j I + B_j [w^]x),   dr/dw_j = L R_SB [p]x B'_j,
+//   dr/ddelta = -L R_SB (d2v/dt2 + w^ x dv/dt + d2w/dt2 x p),
+//   dr/db_a = -L,   dr/dg_r = L R_SB R_rB^T.
+class AccelCost : public ceres::CostFunction {
+ public:
+  static ceres::CostFunction* Create(const AccelMeasurement& m, const Eigen::Matrix<double, -1, 3>& L,
+                                     const SegmentTime& seg, const Vec3& w_B, const Mat3& R_rB) {
+    return new AccelCost(m, L, seg, w_B, R_rB);
+  }
+
+  bool Evaluate(double const* const* p, double* residuals, double** jac) const override {
+    SegmentEval e;
+    e.weights(seg_, p[kDelta][0], jac && jac[kDelta]);
+    const Vec3 v = e.value(p + kV), vd = e.rate(p + kV), wd = e.rate(p + kW);
+    const Eigen::Map<const Vec3> ba(p[kDelta + 1]), g(p[kDelta + 2]);
+    const int m = static_cast<int>(L_.rows());
+    Eigen::Map<Eigen::VectorXd> r(residuals, m);
+    r = L_ * (a_hat_ - ba - R_SB_ * (vd + w_.cross(v) + wd.cross(p_) + centripetal_ - R_rB_.transpose() * g));
+    if (!jac) return true;
+    const Eigen::Matrix<double, -1, 3> LR = L_ * R_SB_;
+    const Eigen::Matrix<double, -1, 3> LRw = LR * skew(w_), LRp = LR * skew(p_);
+    for (int j = 0; j < kSplineOrder; ++j) {
+      if (jac[kV + j]) Jac3(jac[kV + j], m, 3) = -(LR * e.dB[j] + LRw * e.B[j]);
+      if (jac[kW + j]) Jac3(jac[kW + j], m, 3) = LRp * e.dB[j];
+    }
+    if (jac[kDelta]) {
+      const Vec3 vdd = e.accel(p + kV), wdd = e.accel(p + kW);
+      Eigen::Map<Eigen::VectorXd>(jac[kDelta], m) = -LR * (vdd + w_.cross(vd) + wdd.cross(p_));
+    }
+    if (jac[kDelta + 1]) Jac3(jac[kDelta + 1], m, 3) = -L_;
+    if (jac[kDelta + 2]) Jac3(jac[kDelta + 2], m, 3) = LR * R_rB_.transpose();
+    return true;
+  }
+
+ private:
+  AccelCost(const AccelMeasurement& m, const Eigen::Matrix<double, -1, 3>& L, const SegmentTime& seg,
+            const Vec3& w_B, const Mat3& R_rB)
+      : L_(L), R_SB_(m.T_B_S.R().transpose()), p_(m.T_B_S.t), w_(w_B), R_rB_(R_rB), seg_(seg) {
+    for (int i = 0; i < 3; ++i) a_hat_[i] = std::isfinite(m.a_S[i]) ? m.a_S[i] : 0.0;
+    centripetal_ = w_.cross(w_.cross(p_));
+    set_num_residuals(static_cast<int>(L.rows()));
+    for (int j = 0; j < 2 * kSplineOrder; ++j) mutable_parameter_block_sizes()->push_back(3);
+    mutable_parameter_block_sizes()->push_back(1);
+    mutable_parameter_block_sizes()->push_back(3);
+    mutable_parameter_block_sizes()->push_back(3);
+  }
+  Eigen::Matrix<double, -1, 3> L_;
+  Vec3 a_hat_;
+  Mat3 R_SB_;
+  Vec3 p_, w_, centripetal_;
+  Mat3 R_rB_;
+  SegmentTime seg_;
 };
 
 // One Doppler detection (tightly coupled).
@@ -351,6 +414,10 @@ ceres::CostFunction* make_gyro_cost(const AngularVelocityMeasurement& m, const E
 ceres::CostFunction* make_doppler_cost(const Vec3& p, double doppler, double sigma,
                                        const Pose& T_B_S, const SegmentTime& seg, bool scale, bool bias) {
   return DopplerCost::Create(p, doppler, sigma, T_B_S, seg, scale, bias);
+}
+ceres::CostFunction* make_accel_cost(const AccelMeasurement& m, const Eigen::Matrix<double, -1, 3>& L,
+                                     const SegmentTime& seg, const Vec3& w_B, const Mat3& R_rB) {
+  return AccelCost::Create(m, L, seg, w_B, R_rB);
 }
 ceres::CostFunction* make_normal_flow_cost(const NormalFlowObservation& f, const Pose& T_B_C,
                                            const SegmentTime& seg) {

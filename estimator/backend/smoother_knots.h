@@ -78,6 +78,22 @@ struct GyroBias {
   double* data() { return b.data(); }
 };
 
+// The accelerometer's states: its bias b_a (m/s^2) and gravity g_r (m/s^2) in the frame r of B
+// at the first gyro sample since the start, both 3-vector blocks like the gyro bias. The gyro's
+// samples carry the attitude R_rB(t) (integrated at each sample with the current gyro bias), so
+// that g_B(t) = R_rB(t)^T g_r; gravity's walk absorbs that integration's drift.
+struct AccelStates {
+  Vec3 ba = Vec3::Zero();
+  Vec3 g = Vec3::Zero();
+  bool used = false;       // an accelerometer sample has arrived (since the last restart)
+  bool in_prior = false;   // their priors are in the marginalisation prior
+  // The attitude integrator.
+  bool have_gyro = false;
+  TimeNs t_gyro = 0;       // stamp of the last gyro sample
+  Vec3 w_B = Vec3::Zero(); // its w_B, bias removed (NaN: a saturated axis)
+  Mat3 R_rB = Mat3::Identity();
+};
+
 // Doppler scale of one radar: kappa = 1 / (1 + s), s the error of its Doppler's scale (a radar
 // reading (1 + s) times the range rate), a scalar Ceres block like an offset, one value over
 // the window. Estimating kappa rather than s keeps the radar residual affine (smoother_costs).

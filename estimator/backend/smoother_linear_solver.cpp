@@ -9,8 +9,9 @@
 // of all the data, up to the lag.
 //
 // Layout: knot k's v_B at rows 6 (k - first_active) + 0..2, its w_B at + 3..5; after the knots
-// the slow states in order of arrival: the gyro bias (3 rows) once a gyro sample has come, a
-// radar's Doppler scale kappa and bias beta (1 row each) once that radar's first velocity has.
+// the slow states in order of arrival: the gyro bias (3 rows) once a gyro sample has come, the
+// accelerometer bias and gravity (3 each) once an accelerometer sample has, a radar's Doppler
+// scale kappa and bias beta (1 row each) once that radar's first velocity has.
 // Each leaving knot diffuses them by their random walks (diffuse_block) over everything H
 // holds, the window's own data included: the Ceres solver diffuses its marginalisation prior
 // only. The two differ by the walk over one window (gyro: 1e-4 rad/s^2/sqrt(Hz) over 0.4 s,
@@ -44,7 +45,7 @@ class LinearWindowSolver final : public WindowSolver {
   }
   // A slow state: kGyroBias, a radar's index (its Doppler scale) or bias_id(radar) (its Doppler
   // bias), and its place in the tail.
-  static constexpr int kGyroBias = -1;
+  static constexpr int kGyroBias = -1, kAccelBias = -2, kGravity = -3;
   static constexpr int kBiasIds = 1 << 20;
   static int bias_id(int radar) { return kBiasIds + radar; }
   struct Slow {
@@ -84,11 +85,12 @@ void LinearWindowSolver::knot_added() {
   b_.conservativeResize(n + kKnotDim);
   b_.tail(kKnotDim).setZero();
   if (nb_ > 0) {
-    // The slow states stay last: their rows and columns move past the new knot's.
+    // The slow states stay last: their rows and columns move past the new knot's (copies: with
+    // more slow rows than a knot has, source and destination overlap).
     const int nk = n - nb_;
-    H_.block(nk + kKnotDim, 0, nb_, nk) = H_.block(nk, 0, nb_, nk);
-    H_.block(0, nk + kKnotDim, nk, nb_) = H_.block(0, nk, nk, nb_);
-    H_.bottomRightCorner(nb_, nb_) = H_.block(nk, nk, nb_, nb_);
+    H_.block(nk + kKnotDim, 0, nb_, nk) = H_.block(nk, 0, nb_, nk).eval();
+    H_.block(0, nk + kKnotDim, nk, nb_) = H_.block(0, nk, nk, nb_).eval();
+    H_.bottomRightCorner(nb_, nb_) = H_.block(nk, nk, nb_, nb_).eval();
     b_.tail(nb_) = b_.segment(nk, nb_).eval();
     H_.block(nk, 0, kKnotDim, n + kKnotDim).setZero();
     H_.block(0, nk, n + kKnotDim, kKnotDim).setZero();
@@ -136,6 +138,13 @@ void LinearWindowSolver::add(Item&& item, TimeNs seg) {
     }
     std::unique_ptr<ceres::CostFunction> c(make_gyro_cost(item.angular, item.L, st));
     accumulate(*c, seg, {1, 1, 1, 1}, {kGyroBias});
+  } else if (item.kind == Kind::kAccel) {
+    if (!find_slow(kAccelBias)) {
+      add_slow(kAccelBias, 3, s_.accel.ba.data(), s_.opt.accel_bias_prior_sigma);
+      add_slow(kGravity, 3, s_.accel.g.data(), s_.opt.gravity_prior_sigma);
+    }
+    std::unique_ptr<ceres::CostFunction> c(make_accel_cost(item.accel, item.L, st, item.w_hat, item.R_rB));
+    accumulate(*c, seg, {0, 0, 0, 0, 1, 1, 1, 1}, {kAccelBias, kGravity});
   }
   // Doppler and flows never arrive here: they make the problem nonlinear (tightly_coupled).
 }
@@ -205,10 +214,12 @@ void LinearWindowSolver::accumulate(ceres::CostFunction& cost, TimeNs seg, const
 bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
   // Before compute: the slow states border their groups.
   factor->gyro_bias_row = find_slow(kGyroBias) ? slow_row(kGyroBias) : -1;
+  factor->accel_bias_row = find_slow(kAccelBias) ? slow_row(kAccelBias) : -1;
+  factor->gravity_row = find_slow(kGravity) ? slow_row(kGravity) : -1;
   factor->scale_row.clear();
   factor->bias_row.clear();
   for (const Slow& x : slow_) {
-    if (x.id == kGyroBias) continue;
+    if (x.id < 0) continue;
     (x.id >= kBiasIds ? factor->bias_row[x.id - kBiasIds] : factor->scale_row[x.id]) = tail_row() + x.offset;
   }
   factor->compute(H_, s_.opt.observability_eps);
@@ -223,6 +234,10 @@ bool LinearWindowSolver::solve(const SolveMode&, WindowFactor* factor) {
     const int row = tail_row() + x_s.offset;
     if (x_s.id == kGyroBias) {
       s_.gyro.b = x.segment<3>(row);
+    } else if (x_s.id == kAccelBias) {
+      s_.accel.ba = x.segment<3>(row);
+    } else if (x_s.id == kGravity) {
+      s_.accel.g = x.segment<3>(row);
     } else if (x_s.id >= kBiasIds) {
       s_.scales.scale(x_s.id - kBiasIds).beta = x[row];
     } else {
@@ -239,9 +254,12 @@ void LinearWindowSolver::marginalise_front() {
   H_ = std::move(m.H);
   b_ = std::move(m.b);
   for (const Slow& x : slow_) {
-    const double var = x.id == kGyroBias   ? gyro_bias_step_variance(s_.opt, s_.knots.dt_s)
-                       : x.id >= kBiasIds ? doppler_bias_step_variance(s_.opt, s_.knots.dt_s)
-                                          : doppler_scale_step_variance(s_.opt, s_.knots.dt_s);
+    const double dt = s_.knots.dt_s;
+    const double var = x.id == kGyroBias    ? gyro_bias_step_variance(s_.opt, dt)
+                       : x.id == kAccelBias ? accel_bias_step_variance(s_.opt, dt)
+                       : x.id == kGravity   ? gravity_step_variance(s_.opt, dt)
+                       : x.id >= kBiasIds   ? doppler_bias_step_variance(s_.opt, dt)
+                                            : doppler_scale_step_variance(s_.opt, dt);
     if (var > 0.0) diffuse_block(&H_, &b_, tail_row() + x.offset, x.size, var);
   }
 }

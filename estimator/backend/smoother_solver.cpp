@@ -157,11 +157,11 @@ double WindowFactor::offset_sigma_ns(int clock_id) const {
   return std::sqrt(std::max(0.0, solve_columns(e)(f->second, 0))) * 1e9;
 }
 
-Vec3 WindowFactor::gyro_bias_sigma() const {
+Vec3 WindowFactor::block_sigma(int first_row) const {
   Vec3 out = Vec3::Constant(nan());
-  if (gyro_bias_row < 0) return out;
+  if (first_row < 0) return out;
   Eigen::MatrixXd E = Eigen::MatrixXd::Zero(n, 3);
-  for (int c = 0; c < 3; ++c) E(gyro_bias_row + c, c) = 1.0;
+  for (int c = 0; c < 3; ++c) E(first_row + c, c) = 1.0;
   const Eigen::MatrixXd C = quadratic_form(E);
   for (int c = 0; c < 3; ++c)
     if (determined(E.col(c))) out[c] = std::sqrt(std::max(0.0, C(c, c)));
@@ -169,10 +169,11 @@ Vec3 WindowFactor::gyro_bias_sigma() const {
 }
 
 std::vector<char> WindowFactor::slow_mask() const {
-  if (gyro_bias_row < 0 && scale_row.empty() && bias_row.empty()) return {};
+  if (gyro_bias_row < 0 && accel_bias_row < 0 && gravity_row < 0 && scale_row.empty() && bias_row.empty()) return {};
   std::vector<char> m(n, 0);
-  if (gyro_bias_row >= 0)
-    for (int c = 0; c < 3; ++c) m[gyro_bias_row + c] = 1;
+  for (int first : {gyro_bias_row, accel_bias_row, gravity_row})
+    if (first >= 0)
+      for (int c = 0; c < 3; ++c) m[first + c] = 1;
   for (const auto& [radar, row] : scale_row) m[row] = 1;
   for (const auto& [radar, row] : bias_row) m[row] = 1;
   return m;
@@ -185,6 +186,14 @@ double WindowFactor::row_sigma(const std::map<int, int>& rows, int key) const {
   e(f->second, 0) = 1.0;
   if (!determined(e.col(0))) return nan();
   return std::sqrt(std::max(0.0, quadratic_form(e)(0, 0)));
+}
+
+double accel_bias_step_variance(const SmootherOptions& opt, double dt_s) {
+  return opt.accel_bias_random_walk * opt.accel_bias_random_walk * dt_s;
+}
+
+double gravity_step_variance(const SmootherOptions& opt, double dt_s) {
+  return opt.gravity_random_walk * opt.gravity_random_walk * dt_s;
 }
 
 double doppler_scale_step_variance(const SmootherOptions& opt, double dt_s) {

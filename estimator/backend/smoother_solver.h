@@ -47,6 +47,8 @@ struct WindowFactor {
   int gyro_bias_row = -1;          // first of the gyro bias's 3 rows; -1: not in the window
   std::map<int, int> scale_row;    // radar -> the row of its Doppler scale (kappa)
   std::map<int, int> bias_row;     // radar -> the row of its Doppler bias (beta)
+  int accel_bias_row = -1;         // first of the accelerometer bias's 3 rows, and of gravity's
+  int gravity_row = -1;
                                    //   (set both before compute: they border the group)
   Eigen::MatrixXd gathered_;       // refactor()'s copy of a group's block, kept for its storage
   struct Border {
@@ -66,7 +68,9 @@ struct WindowFactor {
   // Standard deviation of an estimated offset; NaN when it is not in the factor or unobserved.
   double offset_sigma_ns(int clock_id) const;
   // 1-sigma of each gyro bias component; NaN when it is not in the factor or unobserved.
-  Vec3 gyro_bias_sigma() const;
+  Vec3 gyro_bias_sigma() const { return block_sigma(gyro_bias_row); }
+  Vec3 accel_bias_sigma() const { return block_sigma(accel_bias_row); }
+  Vec3 block_sigma(int first_row) const;
   // 1-sigma of radar's kappa (beta); NaN when it is not in the factor or unobserved.
   double doppler_scale_sigma(int radar) const { return row_sigma(scale_row, radar); }
   double doppler_bias_sigma(int radar) const { return row_sigma(bias_row, radar); }
@@ -82,6 +86,7 @@ struct WindowState {
   ClockSet& clocks;
   Knots& knots;
   GyroBias& gyro;
+  AccelStates& accel;
   DopplerScales& scales;
 };
 
@@ -90,7 +95,10 @@ double smoothness_weight(const SmootherOptions& opt, double dt_s, bool angular);
 
 // Variance the gyro bias gains while one knot leaves the window: q_b^2 dt.
 double gyro_bias_step_variance(const SmootherOptions& opt, double dt_s);
-// The same for a Doppler scale's kappa and a Doppler bias's beta.
+// The same for the accelerometer bias and gravity, and for a Doppler scale's kappa and a
+// Doppler bias's beta.
+double accel_bias_step_variance(const SmootherOptions& opt, double dt_s);
+double gravity_step_variance(const SmootherOptions& opt, double dt_s);
 double doppler_scale_step_variance(const SmootherOptions& opt, double dt_s);
 double doppler_bias_step_variance(const SmootherOptions& opt, double dt_s);
 

@@ -40,6 +40,19 @@ struct GyroMeasurement {
   Mat3 R_BS = Mat3::Identity();   // IMU orientation in B
 };
 
+// One accelerometer sample: the specific force at the IMU, in its frame S,
+//   a_S = R_SB (dv_B/dt + w_B x v_B + dw_B/dt x t_BS + w_B x (w_B x t_BS) - g_B) + b_a + noise,
+// g_B gravity in B, b_a the accelerometer's slowly drifting bias (a state of the smoother). It
+// must follow the gyro sample of its instant (same t): that sample's w_B (bias removed) is taken
+// as known in w_B x v_B, and carries the attitude that turns gravity into B. A NaN component is
+// not measured (a saturated axis).
+struct AccelMeasurement {
+  TimeNs t = 0;                   // stamp on the IMU's clock
+  Vec3 a_S = Vec3::Zero();        // m/s^2, in the IMU frame S
+  Mat3 cov = Mat3::Identity();    // (m/s^2)^2 of the white noise of one sample
+  Pose T_B_S;                     // IMU in B (the lever arm t_BS matters here)
+};
+
 // One radar scan, each detection a residual (tightly coupled). A static point at p gives the
 // Doppler d = -p^T v_S / |p|.
 struct DopplerScanMeasurement {

@@ -106,6 +106,12 @@ struct SmootherOptions {
                                          //   alone leaves w_B and the bias unobserved
   double gyro_bias_random_walk = 1e-4;   // rad/s^2/sqrt(Hz), the bias's drift between windows
                                          //   (the pipeline takes the IMU calibration's, if stated)
+  double accel_bias_prior_sigma = 0.2;   // m/s^2, prior on each accelerometer bias component at
+                                         //   its first sample (the realistic MEMS turn-on 0.196)
+  double accel_bias_random_walk = 6e-3;  // m/s^3/sqrt(Hz), its drift (the calibration's, if stated)
+  double gravity_prior_sigma = 3.0;      // m/s^2, prior on gravity in B around -a_S of the first
+                                         //   sample (still: exactly; moving: off by the motion)
+  double gravity_random_walk = 0.01;     // m/s^2/sqrt(s): the integrated attitude's drift
   bool estimate_doppler_scales = false;  // estimate each radar's Doppler scale error: relative
                                          //   to the reference radar from any second radar;
                                          //   absolute from lever arms in rotation
@@ -155,6 +161,7 @@ struct SmootherStats {
   long angular_velocities = 0;
   long doppler_detections = 0;
   long gyro_samples = 0;
+  long accel_samples = 0;
   long normal_flows = 0;
   long rejected_old = 0;         // older than the window
   long rejected_invalid = 0;     // NaN, bad covariance, empty, ...
@@ -191,6 +198,7 @@ class FixedLagSmoother {
   Admission add(const RadarVelocityMeasurement& m);
   Admission add(const AngularVelocityMeasurement& m);
   Admission add(const GyroMeasurement& m);
+  Admission add(const AccelMeasurement& m);  // after the gyro sample of its instant
   Admission add(const DopplerScanMeasurement& m);      // needs tightly_coupled
   Admission add(const NormalFlowPatchMeasurement& m);  // needs tightly_coupled
 
@@ -216,6 +224,11 @@ class FixedLagSmoother {
   // (then it is the prior's value, not an estimate).
   Vec3 gyro_bias() const;
   Vec3 gyro_bias_sigma() const;
+  // The accelerometer bias (m/s^2) and gravity in B now (m/s^2, at the newest gyro sample), with
+  // their 1-sigmas; NaN likewise (before any accelerometer sample, or not below half the prior).
+  Vec3 accel_bias() const;
+  Vec3 accel_bias_sigma() const;
+  Vec3 gravity_body() const;
   // Radar `radar`'s Doppler scale error s (its Doppler reads (1 + s) times the range rate) and
   // its 1-sigma, from the last solve; NaN when not estimated, and s NaN while its sigma is not
   // below half the prior's. The reference radar's is 0 with sigma 0 (held).

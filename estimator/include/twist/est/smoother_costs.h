@@ -54,6 +54,11 @@ ceres::CostFunction* make_gyro_cost(const AngularVelocityMeasurement& m,
 ceres::CostFunction* make_doppler_cost(const Vec3& p, double doppler, double sigma,
                                        const Pose& T_B_S, const SegmentTime& seg, bool scale = false,
                                        bool bias = false);
+// r = L (a_S^ - b_a - R_SB (dv_B/dt + w^ x v_B + dw_B/dt x t_BS + w^ x (w^ x t_BS) - R_rB^T g_r)),
+// w^ = w_B and R_rB the attitude at the sample (known); blocks: the v and w knots, the IMU's
+// offset, b_a, g_r.
+ceres::CostFunction* make_accel_cost(const AccelMeasurement& m, const Eigen::Matrix<double, -1, 3>& L,
+                                     const SegmentTime& seg, const Vec3& w_B, const Mat3& R_rB);
 // r = (n^T B(x) w_C + rho n^T A(x) v_C - s) / sigma.
 ceres::CostFunction* make_normal_flow_cost(const NormalFlowObservation& f, const Pose& T_B_C,
                                            const SegmentTime& seg);
