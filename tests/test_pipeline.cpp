@@ -398,6 +398,49 @@ TEST(Pipeline, StreamQueriesTheSmootherAndCountsImu) {
 // gyro gives w_B; an axis at the stated full scale is a bound, not a rate, so it is left out
 // and, with nothing else measuring it, w_x is NaN rather than the clipped 1 rad/s; with
 // use_imu false the IMU is only counted.
+TEST(Pipeline, AccelerometerFollowsItsGyroSampleWhenAskedAndItsClippedAxesAreLeftOut) {
+  // Counting only (the residual itself is checked in test_smoother): with use_accelerometer every
+  // accelerometer sample whose gyro sample is whole goes in after it; an axis at acc_range is left
+  // out; a sample whose gyro clipped is not fused (the attitude is lost); off, none is fused.
+  const fs::path seq = make_radar_sequence("pipe_accel", 3);
+  const SequenceInfo info = io::read_sequence_info(seq / "sequence.yaml");
+  ImuCalibration imu;
+  imu.rate_hz = 200.0;
+  imu.gyro_noise = 3.4e-4;
+  imu.acc_noise = 4e-3;
+  imu.gyro_range = 1.0;
+  imu.acc_range = 9.0;
+  auto run = [&](const EstimatorOptions& opt) {
+    Pipeline p(std::nullopt, info.radars, opt, imu);
+    const auto scans = io::read_radar_csv(seq / "radar.csv", info.radars);
+    std::size_t k = 0, n = 0;
+    for (TimeNs t = 0; t <= info.duration_ns; t += 5'000'000, ++n) {
+      for (; k < scans.size() && scans[k].t <= t; ++k) p.feed_scan(scans[k]);
+      // Every 10th sample the gyro clips on x; every 4th the accelerometer's z reads 9.81 > 9.
+      const Vec3 g(n % 10 == 0 ? 1.0 : 0.2, -0.1, 0.05);
+      const Vec3 a(0.1, 0.0, n % 4 == 0 ? 9.81 : 8.5);
+      p.feed_imu({{t, g, a}});
+      p.take_twist();
+    }
+    p.finish();
+    p.take_twist();
+    return p.summary();
+  };
+  EstimatorOptions opt;
+  opt.progress = false;
+  opt.use_accelerometer = true;
+  const EstimatorSummary sum = run(opt);
+  EXPECT_EQ(sum.imu_samples, 401u);
+  EXPECT_EQ(sum.gyro_fused, 401u);
+  EXPECT_EQ(sum.gyro_saturated, 41u);
+  EXPECT_EQ(sum.accel_saturated, 101u);
+  EXPECT_EQ(sum.accel_fused, 401u - 41u);
+  opt.use_accelerometer = false;
+  const EstimatorSummary off = run(opt);
+  EXPECT_EQ(off.accel_fused, 0u);
+  EXPECT_EQ(off.gyro_fused, 401u);
+}
+
 TEST(Pipeline, GyroIsFusedAndItsSaturatedAxisLeftOut) {
   const fs::path seq = make_radar_sequence("pipe_gyro", 3);
   const SequenceInfo info = io::read_sequence_info(seq / "sequence.yaml");

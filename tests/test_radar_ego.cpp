@@ -151,7 +151,9 @@ TEST(RadarEgo, BiasGainPredictsWhatADopplerBiasDoesToTheFit) {
     const int n = planar ? 2 : 3;
     EXPECT_LT((r.v_S.head(n) + b * m.bias_gain.head(n) - v.head(n)).norm(), 1e-9) << planar;
     EXPECT_GT(m.bias_gain.x(), 1.0);  // a forward cone: mostly along the boresight, 1 / cos
-    if (planar) EXPECT_EQ(m.bias_gain.z(), 0.0);
+    if (planar) {
+      EXPECT_EQ(m.bias_gain.z(), 0.0);
+    }
     RadarEgoResult bad = r;
     bad.ok = false;
     EXPECT_EQ(velocity_measurement(s, bad, c).bias_gain, Vec3::Zero());

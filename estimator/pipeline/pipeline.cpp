@@ -78,6 +78,8 @@ const io::Fields<EstimatorOptions>& EstimatorOptions::fields() {
       .value("gyro_noise", &S::gyro_noise, "rad/s/sqrt(Hz)", "gyro white noise where sequence.yaml states none", io::gt(0))
       .value("min_gyro_sigma", &S::min_gyro_sigma, "rad/s", "floor of a gyro noise found from the samples", io::gt(0))
       .value("gyro_range", &S::gyro_range, "rad/s", "gyro full scale where sequence.yaml states none (0: none)", io::ge(0))
+      .value("use_accelerometer", &S::use_accelerometer, "", "fuse the accelerometer too (with use_imu; on trial)")
+      .value("accel_noise", &S::accel_noise, "m/s^2/sqrt(Hz)", "accelerometer white noise where sequence.yaml states none", io::gt(0))
       .value("radar_plain_lsq", &S::radar_plain_lsq, "", "baseline: plain least squares on every detection")
       .value("min_doppler_sigma", &S::min_doppler_sigma, "m/s", "floor of a radar's Doppler noise, stated or found", io::ge(0))
       .value("noise_memory_scans", &S::noise_memory_scans, "", "unknown noise: last scans pooled into a radar's scale", io::ge(1))
@@ -133,6 +135,13 @@ void EstimatorSummary::print(std::ostream& os) const {
   if (imu_samples) {
     os << "  imu: " << imu_samples << " samples, " << gyro_fused << " gyro samples fused";
     if (gyro_saturated) os << " (" << gyro_saturated << " axes at full scale left out)";
+    if (accel_fused) {
+      os << ", " << accel_fused << " accelerometer samples fused";
+      if (accel_saturated) os << " (" << accel_saturated << " axes at full scale left out)";
+      if (accel_bias_sigma.allFinite())
+        os << "; accelerometer bias " << std::setprecision(3) << accel_bias.x() << " / " << accel_bias.y() << " / "
+           << accel_bias.z() << " +- " << accel_bias_sigma.norm() / std::sqrt(3.0) << " m/s^2 (x / y / z; NaN: unobserved)";
+    }
     if (gyro_noise_found.allFinite())
       os << "; gyro noise unstated, found " << std::setprecision(3) << gyro_noise_found.x() << " / "
          << gyro_noise_found.y() << " / " << gyro_noise_found.z() << " rad/s per sample (x / y / z)";

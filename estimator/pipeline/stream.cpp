@@ -91,6 +91,8 @@ Pipeline::Pipeline(const std::optional<CameraCalibration>& camera, const std::ve
     const double density = imu->gyro_noise > 0 ? imu->gyro_noise : options_.gyro_noise;
     gyro_sigma_ = density * std::sqrt(imu->rate_hz);
     if (!(imu->gyro_noise > 0)) gyro_noise_.emplace();
+    if (imu->acc_bias_rw > 0) options_.smoother.accel_bias_random_walk = imu->acc_bias_rw;
+    accel_sigma_ = (imu->acc_noise > 0 ? imu->acc_noise : options_.accel_noise) * std::sqrt(imu->rate_hz);
   }
   if (options_.run_smoother) {
     smoother_.emplace(options_.smoother);
@@ -221,12 +223,33 @@ void Pipeline::add_gyro(const ImuSample& s) {
     }
   }
   if (!m.w_S.array().isFinite().any()) return;  // every axis clipped: nothing measured
+  HeldImu h{m, std::nullopt};
+  if (options_.use_accelerometer) {
+    AccelMeasurement a;
+    a.t = s.t;
+    a.a_S = s.acc;
+    a.T_B_S = imu_->T_B_S;
+    a.cov = Mat3::Identity() * accel_sigma_ * accel_sigma_;
+    for (int i = 0; i < 3; ++i) {
+      if (imu_->acc_range > 0 && std::abs(a.a_S[i]) >= imu_->acc_range * (1.0 - 1e-9)) {
+        a.a_S[i] = nan();
+        ++sum_.accel_saturated;
+      }
+    }
+    // With an axis of the gyro clipped the attitude is lost: the smoother refuses it, say so once.
+    if (a.a_S.array().isFinite().any() && m.w_S.allFinite()) h.accel = a;
+  }
   if (!holding()) {
-    if (smoother_->add(m)) ++sum_.gyro_fused;
+    add_imu(h);
     return;
   }
-  held_gyro_.push_back(m);
-  release_held(held_gyro_.back().t + imu_->time_offset_ns - hold_span());
+  held_gyro_.push_back(h);
+  release_held(held_gyro_.back().gyro.t + imu_->time_offset_ns - hold_span());
+}
+
+void Pipeline::add_imu(const HeldImu& h) {
+  if (smoother_->add(h.gyro)) ++sum_.gyro_fused;
+  if (h.accel && smoother_->add(*h.accel)) ++sum_.accel_fused;
 }
 
 // Hands the held radar measurements and gyro samples at or before body time up_to to the
@@ -236,8 +259,8 @@ void Pipeline::release_held(TimeNs up_to) {
     smoother_->add(held_radar_.front());
     held_radar_.pop_front();
   }
-  while (!held_gyro_.empty() && held_gyro_.front().t + imu_->time_offset_ns <= up_to) {
-    if (smoother_->add(held_gyro_.front())) ++sum_.gyro_fused;
+  while (!held_gyro_.empty() && held_gyro_.front().gyro.t + imu_->time_offset_ns <= up_to) {
+    add_imu(held_gyro_.front());
     held_gyro_.pop_front();
   }
 }
@@ -481,6 +504,10 @@ EstimatorSummary Pipeline::summary() const {
     if (imu_) {
       s.gyro_bias = smoother_->gyro_bias();
       s.gyro_bias_sigma = smoother_->gyro_bias_sigma();
+      if (options_.use_accelerometer) {
+        s.accel_bias = smoother_->accel_bias();
+        s.accel_bias_sigma = smoother_->accel_bias_sigma();
+      }
     }
     if (gyro_noise_)
       for (int i = 0; i < 3; ++i) s.gyro_noise_found[i] = gyro_noise_->sigma(i);

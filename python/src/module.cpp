@@ -251,6 +251,9 @@ pyb::dict summary_dict(const est::EstimatorSummary& s) {
   d["imu_samples"] = s.imu_samples;
   d["gyro_fused"] = s.gyro_fused;
   d["gyro_saturated"] = s.gyro_saturated;
+  d["accel_fused"] = s.accel_fused;
+  d["accel_saturated"] = s.accel_saturated;
+  d["accel_bias"] = pyb::make_tuple(s.accel_bias.x(), s.accel_bias.y(), s.accel_bias.z());
   d["gyro_bias"] = pyb::make_tuple(s.gyro_bias.x(), s.gyro_bias.y(), s.gyro_bias.z());
   d["gyro_bias_sigma"] = pyb::make_tuple(s.gyro_bias_sigma.x(), s.gyro_bias_sigma.y(), s.gyro_bias_sigma.z());
   pyb::list noise, offsets, yaws, scales;

@@ -49,6 +49,9 @@ struct EstimatorOptions {
   double min_gyro_sigma = 1e-4;     // rad/s per sample: floor of a gyro noise found (quantised
                                     // samples can show none)
   double gyro_range = 0.0;          // rad/s, full scale where sequence.yaml states none (0: none)
+  bool use_accelerometer = false;   // fuse the accelerometer too (with use_imu; on trial: not yet
+                                    // measured on the twins and the real data)
+  double accel_noise = 4e-3;        // m/s^2/sqrt(Hz), where sequence.yaml states none
   bool radar_plain_lsq = false;     // baseline: plain least squares on every detection (no RANSAC)
   double min_doppler_sigma = 0.01;  // m/s; floor of a radar's Doppler noise, stated or found (a
                                     // noise-free simulation states 0, but gates and weights need a scale)
@@ -112,6 +115,9 @@ struct EstimatorSummary {
   std::size_t imu_samples = 0;                  // validated and counted
   std::size_t gyro_fused = 0;                   // of them, gyro samples the smoother took
   std::size_t gyro_saturated = 0;               // gyro axes at full scale, left out
+  std::size_t accel_fused = 0, accel_saturated = 0;  // use_accelerometer: the same
+  Vec3 accel_bias = Vec3::Constant(nan());      // m/s^2 (NaN: not observed) and its 1-sigma
+  Vec3 accel_bias_sigma = Vec3::Constant(nan());
   Vec3 gyro_bias = Vec3::Constant(nan());       // rad/s, the smoother's estimate at the end (NaN:
   Vec3 gyro_bias_sigma = Vec3::Constant(nan()); //   not observed), and its 1-sigma
   Vec3 gyro_noise_found = Vec3::Constant(nan()); // rad/s per sample, where sequence.yaml states none
@@ -165,7 +171,9 @@ struct EstimatorSummary {
 // IMU: with an IMU calibration, use_imu and a smoother, the gyro's samples are residuals on
 // w_B with the gyro bias as a slow state (smoother.h); an axis at the full scale (gyro_range)
 // is saturated and left out, so above it w_B follows the camera. Without a camera the gyro
-// replaces the radar-only prior on w_B. The accelerometer is validated and counted, not fused.
+// replaces the radar-only prior on w_B. With use_accelerometer each accelerometer sample follows
+// its gyro sample into the smoother (its bias and gravity in B slow states); an axis at its full
+// scale (acc_range) is left out the same way. Otherwise it is validated and counted, not fused.
 //
 // Bad input (an event going back in time or outside the sensor, a scan for an unknown radar, a
 // NaN) throws twist::InputError naming the stream, the item and the problem.
@@ -273,7 +281,13 @@ class Pipeline {
   std::optional<ImuCalibration> imu_;  // the IMU whose gyro is fused (use_imu, a smoother)
   double gyro_sigma_ = 0.0;            // rad/s per sample and axis (stated, or until found)
   std::optional<GyroNoiseTracker> gyro_noise_;  // the noise is unstated: found from the samples
-  std::deque<GyroMeasurement> held_gyro_;
+  struct HeldImu {
+    GyroMeasurement gyro;
+    std::optional<AccelMeasurement> accel;  // its instant's accelerometer sample, to follow it
+  };
+  std::deque<HeldImu> held_gyro_;
+  double accel_sigma_ = 0.0;           // m/s^2 per sample and axis (use_accelerometer)
+  void add_imu(const HeldImu& s);      // both samples to the smoother, counted
   std::vector<VectorEstimate> front_lin_, front_ang_;
   std::deque<RadarVelocityMeasurement> held_radar_;
   bool camera_started_ = false;  // the event front-end has written an estimate
