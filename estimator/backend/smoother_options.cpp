@@ -78,7 +78,8 @@ void SmootherOptions::print(std::ostream& os, int indent) const { fields().print
 
 void SmootherStats::print(std::ostream& os) const {
   os << "smoother: " << radar_velocities << " radar velocities, " << angular_velocities
-     << " angular velocities, " << gyro_samples << " gyro samples, " << doppler_detections << " Doppler detections, " << normal_flows
+     << " angular velocities, " << gyro_samples << " gyro samples, " << accel_samples << " accelerometer samples, "
+     << doppler_detections << " Doppler detections, " << normal_flows
      << " normal flows used; rejected " << rejected_old << " too old, " << rejected_invalid
      << " invalid; " << updates << " updates";
   if (updates > 0) {

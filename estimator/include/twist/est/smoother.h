@@ -5,6 +5,8 @@
 //   radar velocity  r = v_S^ - R_SB (v_B(t + delta_r) + w_B(t + delta_r) x t_BS)
 //   angular         r = w_C^ - R_CB w_B(t + delta_c)
 //   gyroscope       r = w_S^ - R_SB w_B(t + delta_i) - b_g        (b_g: a slow state, below)
+//   accelerometer   r = a_S^ - b_a - R_SB (v_B' + w^ x v_B + w_B' x t_BS + w^ x (w^ x t_BS)
+//                        - R_rB^T g_r)        (w^, R_rB from the gyro; b_a, g_r slow states)
 // weighted by the front-end covariances (or the paper's fixed weights). Tightly coupled:
 //   Doppler         r = d_i + h_i^T R_SB (v_B + w_B x t_BS)                 (d = -h^T v_S)
 //   normal flow     r = n^T B(x) w_C + rho_k n^T A(x) v_C - s              (rho_k per patch)
