@@ -37,6 +37,20 @@ using namespace detail;  // NOLINT(google-build-using-namespace): the parts' own
 
 namespace {
 constexpr TimeNs kNever = std::numeric_limits<TimeNs>::max();
+
+// A slow state is reported where the data have brought its sigma below half its prior's (with
+// no prior, wherever it is determined at all); elsewhere its value is the prior's, not an
+// estimate.
+bool observed(double sigma, double prior_sigma) {
+  return sigma < 0.5 * prior_sigma || (prior_sigma == 0.0 && std::isfinite(sigma));
+}
+
+// v with NaN on the components `observed` refuses.
+Vec3 observed_or_nan(Vec3 v, const Vec3& sigma, double prior_sigma) {
+  for (int c = 0; c < 3; ++c)
+    if (!observed(sigma[c], prior_sigma)) v[c] = nan();
+  return v;
+}
 }  // namespace
 
 struct FixedLagSmoother::Impl {
@@ -387,23 +401,13 @@ TwistEstimate FixedLagSmoother::estimate_at(TimeNs t) const {
 }
 Vec3 FixedLagSmoother::gyro_bias_sigma() const { return impl_->gyro_bias_sigma(); }
 Vec3 FixedLagSmoother::gyro_bias() const {
-  const Vec3 sd = impl_->gyro_bias_sigma();
-  const double prior = impl_->opt.gyro_bias_prior_sigma;
-  Vec3 b = impl_->gyro.b;
-  for (int c = 0; c < 3; ++c)
-    if (!(sd[c] < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd[c]))) b[c] = nan();
-  return b;
+  return observed_or_nan(impl_->gyro.b, impl_->gyro_bias_sigma(), impl_->opt.gyro_bias_prior_sigma);
 }
 Vec3 FixedLagSmoother::accel_bias_sigma() const {
   return impl_->has_estimate ? impl_->factor.accel_bias_sigma() : Vec3::Constant(nan());
 }
 Vec3 FixedLagSmoother::accel_bias() const {
-  const Vec3 sd = accel_bias_sigma();
-  const double prior = impl_->opt.accel_bias_prior_sigma;
-  Vec3 b = impl_->accel.ba;
-  for (int c = 0; c < 3; ++c)
-    if (!(sd[c] < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd[c]))) b[c] = nan();
-  return b;
+  return observed_or_nan(impl_->accel.ba, accel_bias_sigma(), impl_->opt.accel_bias_prior_sigma);
 }
 Vec3 FixedLagSmoother::gravity_body() const {
   const AccelStates& a = impl_->accel;
@@ -418,16 +422,14 @@ double FixedLagSmoother::doppler_bias_sigma(int radar) const {
   return impl_->factor.doppler_bias_sigma(radar) / d->kappa;
 }
 double FixedLagSmoother::doppler_bias(int radar) const {
-  const double sd = doppler_bias_sigma(radar), prior = impl_->opt.doppler_bias_prior_sigma;
-  if (!(sd < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd))) return nan();
+  if (!observed(doppler_bias_sigma(radar), impl_->opt.doppler_bias_prior_sigma)) return nan();
   const DopplerScale* d = impl_->scales.find(radar);
   return d->beta / d->kappa;
 }
 double FixedLagSmoother::doppler_scale(int radar) const {
   const double sd = impl_->doppler_scale_sigma(radar);
   if (sd == 0.0) return 0.0;  // the reference
-  const double prior = impl_->opt.doppler_scale_prior_sigma;
-  if (!(sd < 0.5 * prior) && !(prior == 0.0 && std::isfinite(sd))) return nan();
+  if (!observed(sd, impl_->opt.doppler_scale_prior_sigma)) return nan();
   return 1.0 / impl_->scales.find(radar)->kappa - 1.0;
 }
 const SmootherOptions& FixedLagSmoother::options() const { return impl_->opt; }
