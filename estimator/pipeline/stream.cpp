@@ -200,20 +200,27 @@ void Pipeline::add_radar(RadarVelocityMeasurement m) {
   release_held(body_time(held_radar_.back()) - hold_span());
 }
 
-// A gyro sample as the smoother takes it: an axis at the full scale is clipped, its value a
-// bound and not a rate, so it is left out (NaN) and w_B there comes from the camera.
+// An IMU axis at its full scale `range` (> 0) is clipped: its value is a bound, not a
+// measurement, so it becomes NaN (left out). Returns how many axes were.
+static std::size_t leave_out_clipped(Vec3* x, double range) {
+  std::size_t n = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (range > 0 && std::abs((*x)[i]) >= range * (1.0 - 1e-9)) {
+      (*x)[i] = nan();
+      ++n;
+    }
+  }
+  return n;
+}
+
+// A gyro sample as the smoother takes it: an axis at the full scale is left out, so w_B there
+// comes from the camera.
 void Pipeline::add_gyro(const ImuSample& s) {
   GyroMeasurement m;
   m.t = s.t;
   m.w_S = s.gyro;
   m.R_BS = imu_->T_B_S.R();
-  const double range = imu_->gyro_range;
-  for (int i = 0; i < 3; ++i) {
-    if (range > 0 && std::abs(m.w_S[i]) >= range * (1.0 - 1e-9)) {
-      m.w_S[i] = nan();
-      ++sum_.gyro_saturated;
-    }
-  }
+  sum_.gyro_saturated += leave_out_clipped(&m.w_S, imu_->gyro_range);
   m.cov = Mat3::Identity() * gyro_sigma_ * gyro_sigma_;
   if (gyro_noise_) {
     gyro_noise_->add(m.w_S);
@@ -230,13 +237,9 @@ void Pipeline::add_gyro(const ImuSample& s) {
     a.a_S = s.acc;
     a.T_B_S = imu_->T_B_S;
     a.cov = Mat3::Identity() * accel_sigma_ * accel_sigma_;
-    for (int i = 0; i < 3; ++i) {
-      if (imu_->acc_range > 0 && std::abs(a.a_S[i]) >= imu_->acc_range * (1.0 - 1e-9)) {
-        a.a_S[i] = nan();
-        ++sum_.accel_saturated;
-      }
-    }
-    // With an axis of the gyro clipped the attitude is lost: the smoother refuses it, say so once.
+    sum_.accel_saturated += leave_out_clipped(&a.a_S, imu_->acc_range);
+    // With an axis of the gyro clipped, w_B and the attitude the smoother carries are unknown:
+    // the smoother would refuse the sample, so it is not given.
     if (a.a_S.array().isFinite().any() && m.w_S.allFinite()) h.accel = a;
   }
   if (!holding()) {
@@ -516,7 +519,6 @@ EstimatorSummary Pipeline::summary() const {
       s.time_offsets.push_back({"camera", smoother_->camera_time_offset_ns(), smoother_->camera_time_offset_sigma_ns()});
     if (so.estimate_imu_time_offset && imu_)
       s.time_offsets.push_back({"imu", smoother_->imu_time_offset_ns(), smoother_->imu_time_offset_sigma_ns()});
-    s.doppler_scales.clear();
     if (so.estimate_doppler_scales || so.estimate_doppler_biases)
       for (std::size_t k = 0; k < radars_.size(); ++k) {
         const int i = static_cast<int>(k);
