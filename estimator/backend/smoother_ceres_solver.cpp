@@ -494,8 +494,9 @@ void CeresWindowSolver::minimise_irls(WindowFactor* factor) {
 }
 
 // Rows of the active knots (v, w of each), after them the estimated offsets that a term holds,
-// then the gyro bias, then the Doppler scales and biases; those rows go into factor->clock_index,
-// gyro_bias_row, scale_row and bias_row when a factor is given.
+// then the gyro bias, the accelerometer bias and gravity, the Doppler scales and biases; those
+// rows go into factor->clock_index, gyro_bias_row, accel_bias_row, gravity_row, scale_row and
+// bias_row when a factor is given.
 std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFactor* factor, int* knot_params,
                                                                      int* n_out) const {
   Knots& K = s_.knots;
@@ -507,35 +508,28 @@ std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFac
     n += kKnotDim;
   }
   *knot_params = n;
-  if (factor) factor->clock_index.clear();
-  for (auto& [id, c] : s_.clocks.all()) {
-    if (!c.active) continue;
-    bool used = false;  // what Problem::HasParameterBlock said
-    for (const auto& t : terms_)
-      used = used || std::find(t.blocks.begin(), t.blocks.end(), &c.offset_s) != t.blocks.end();
-    if (!used) continue;
-    if (factor) factor->clock_index[id] = n;
-    index[&c.offset_s] = n++;
-  }
-  if (factor) factor->gyro_bias_row = -1;
-  bool bias = false;
-  for (const auto& t : terms_)
-    bias = bias || std::find(t.blocks.begin(), t.blocks.end(), s_.gyro.data()) != t.blocks.end();
-  if (bias) {
-    if (factor) factor->gyro_bias_row = n;
-    index[s_.gyro.data()] = n;
-    n += 3;
-  }
-  if (factor) {
-    factor->scale_row.clear();
-    factor->bias_row.clear();
-    factor->accel_bias_row = factor->gravity_row = -1;
-  }
+  // Whether a term holds block p (what Problem::HasParameterBlock said).
   auto used = [this](const double* p) {
     for (const auto& t : terms_)
       if (std::find(t.blocks.begin(), t.blocks.end(), p) != t.blocks.end()) return true;
     return false;
   };
+  if (factor) {
+    factor->clock_index.clear();
+    factor->scale_row.clear();
+    factor->bias_row.clear();
+    factor->gyro_bias_row = factor->accel_bias_row = factor->gravity_row = -1;
+  }
+  for (auto& [id, c] : s_.clocks.all()) {
+    if (!c.active || !used(&c.offset_s)) continue;
+    if (factor) factor->clock_index[id] = n;
+    index[&c.offset_s] = n++;
+  }
+  if (used(s_.gyro.data())) {
+    if (factor) factor->gyro_bias_row = n;
+    index[s_.gyro.data()] = n;
+    n += 3;
+  }
   if (used(s_.accel.ba.data())) {
     if (factor) factor->accel_bias_row = n;
     index[s_.accel.ba.data()] = n;
@@ -558,8 +552,8 @@ std::unordered_map<const double*, int> CeresWindowSolver::window_index(WindowFac
   return index;
 }
 
-// Information of the whole window at the solution: covariance and observability. Layout: the
-// active knots, the estimated offsets, the gyro bias, the Doppler scales.
+// Information of the whole window at the solution: covariance and observability, in the layout
+// of window_index.
 void CeresWindowSolver::window_information(WindowFactor* factor) {
   int knot_params = 0, n = 0;
   const auto index = window_index(factor, &knot_params, &n);
